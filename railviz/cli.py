@@ -1,0 +1,52 @@
+"""The ``railviz`` command line.
+
+Each subcommand lives in its own module that defines ``register(subparsers)``; it adds its parser
+and sets ``func`` (called with the parsed ``args``, returning an exit status). Add a module to
+``COMMANDS`` to make it available. Bad input (any :class:`solver.RailvizError`) is printed as one
+line on stderr and exits with status 2; no traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+
+COMMANDS: list[str] = [
+    "railviz.cmd_track",
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="railviz",
+        description="Quasi-static curve negotiation with air-suspension hysteresis.",
+    )
+    parser.add_argument("--version", action="version", version="railviz 0.1.0")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for mod in COMMANDS:
+        importlib.import_module(mod).register(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    from solver.errors import RailvizError
+
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "func", None):
+        parser.print_help()
+        return 0
+    try:
+        return int(args.func(args) or 0)
+    except RailvizError as err:
+        print(f"railviz {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,31 @@
+"""railviz solver: physics and numerics (SI units, absolute pressures).
+
+The public API grows issue by issue; everything railviz uses is re-exported here.
+"""
+
+from __future__ import annotations
+
+from .errors import (
+    ConvergenceError,
+    CouplingError,
+    DataFileError,
+    ParameterError,
+    RailvizError,
+    TrackError,
+)
+
+from .variables import CHANNELS, Channel
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "CHANNELS",
+    "Channel",
+    "ConvergenceError",
+    "CouplingError",
+    "DataFileError",
+    "ParameterError",
+    "RailvizError",
+    "TrackError",
+    "__version__",
+]
