@@ -14,6 +14,8 @@ from .errors import (
     TrackError,
 )
 
+from .rig import RigProgramme, load_rig
+from .track import Track, load_track
 from .variables import CHANNELS, Channel
 
 __version__ = "0.1.0"
@@ -26,6 +28,10 @@ __all__ = [
     "DataFileError",
     "ParameterError",
     "RailvizError",
+    "RigProgramme",
+    "Track",
     "TrackError",
     "__version__",
+    "load_rig",
+    "load_track",
 ]

@@ -26,6 +26,10 @@ from typing import Any
 from .errors import DataFileError
 
 _MISSING = object()
+# Top-level tables a scenario file may hold beside [track] (each checked by its own loader).
+SCENARIO_SECTIONS = (
+    "scenario", "vehicle", "air", "lv", "solver", "output", "rig", "contact", "meta", "dynamic",
+)
 
 
 def read_toml(path: str | Path, error: type[DataFileError] = DataFileError) -> dict[str, Any]:

@@ -1,0 +1,482 @@
+"""Track alignment: tangents, clothoid transitions and circular curves, cant and speed along s.
+
+A route is a sequence of elements. Curvature is constant on tangents (0) and circular curves
+(1/R) and linear in s on transitions (clothoids); cant is constant on tangents and curves and
+ramps linearly along transitions, so curvature, cant and heading are continuous everywhere.
+
+Sign conventions (README "Conventions"): x forward, y left, z up. Curvature and radius are
+positive for left-hand curves. Cant is stored *signed* with the curve: the file gives the cant
+magnitude C >= 0 of a curve (superelevation of its outer rail); inside the solver
+``Track.cant(s)`` carries the sign of the curvature, so a left-hand curve (outer rail = right
+rail raised) has C > 0 and cant angle phi_t > 0. The track frame at s is the horizontal
+heading frame rolled about its x axis by -phi_t: a positive cant angle lowers the left side.
+With these signs the quasi-static balance of a body of mass m reads
+F_y = m (V^2 kappa cos phi_t - g sin phi_t) for either curve direction.
+
+Symbols
+-------
+=============  =============================================================  =====
+symbol         meaning                                                        unit
+=============  =============================================================  =====
+s              arc length along the centre line                               m
+kappa          curvature, + left                                              1/m
+R              radius 1/kappa (signed)                                        m
+C              cant (signed like kappa), superelevation of the outer rail     m
+G_c            distance between the rail contact lines                        m
+phi_t          cant angle asin(C / G_c) (signed like kappa)                   rad
+psi_t          heading of the centre line (angle of the tangent from global x) rad
+x, y           global position of the centre line                             m
+V              vehicle speed                                                  m/s
+C_eq           equilibrium cant G_c V^2 kappa / g                             m
+D              cant deficiency C_eq - C (negative: cant excess)               m
+=============  =============================================================  =====
+
+Limits checked by the loader: |R| >= 50 m; 0 <= C <= min(0.2 m, C_lim(G_c)) with the
+gauge-based limit C_lim = 0.2 m * G_c / 1.5 m (the same cant angle, 7.66 deg, as 200 mm on
+standard gauge); positive lengths; 0.6 m <= gauge <= 1.7 m; 0 < speed <= 400 km/h.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .constants import g
+from .datafile import SCENARIO_SECTIONS, Table, read_toml
+from .errors import TrackError
+
+R_MIN = 50.0  # [m] smallest radius accepted
+CANT_MAX = 0.2  # [m] largest cant accepted on any gauge
+CANT_ANGLE_MAX = math.asin(0.2 / 1.5)  # [rad] gauge-based limit (200 mm on 1500 mm)
+GAUGE_RANGE = (0.6, 1.7)  # [m]
+SPEED_MAX_KMH = 400.0
+ELEMENT_TYPES = ("tangent", "transition", "curve")
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+
+
+def default_contact_distance(gauge: float) -> float:
+    """Distance between the rail contact lines G_c [m] for a track gauge [m].
+
+    1.500 m for standard gauge (1.435 m), otherwise gauge + 0.053 m (1.120 m for 1.067 m).
+    """
+    if abs(gauge - 1.435) < 1e-9:
+        return 1.5
+    return gauge + 0.053
+
+
+def cant_limit(G_c: float) -> float:
+    """Largest cant accepted [m] for a contact-line distance G_c [m]."""
+    return min(CANT_MAX, G_c * math.sin(CANT_ANGLE_MAX))
+
+
+@dataclass(frozen=True)
+class Element:
+    """One track element with its start and end values (transitions ramp linearly).
+
+    Parameters
+    ----------
+    kind : str
+        ``"tangent"``, ``"transition"`` or ``"curve"``.
+    length : float
+        Element length [m].
+    kappa0, kappa1 : float
+        Curvature at start and end [1/m] (+ left).
+    C0, C1 : float
+        Signed cant at start and end [m].
+    V : float
+        Set speed on the element [m/s].
+    """
+
+    kind: str
+    length: float
+    kappa0: float
+    kappa1: float
+    C0: float
+    C1: float
+    V: float
+
+
+@dataclass
+class Track:
+    """A route: elements laid end to end from the global origin heading along +x.
+
+    Parameters
+    ----------
+    elements : list of Element
+        The route in order.
+    gauge : float
+        Track gauge [m].
+    contact_distance : float
+        Distance between the rail contact lines G_c [m].
+    speed_ramp : float
+        Length [m] over which the speed changes between elements of different set speed; the
+        ramp lies in the faster element, next to the boundary, so a slower element (a curve)
+        is run at its own speed throughout.
+    name : str
+        Label for tables and figures.
+    source : str
+        File it was read from ('' if built in code).
+    """
+
+    elements: list[Element]
+    gauge: float
+    contact_distance: float
+    speed_ramp: float = 100.0
+    name: str = ""
+    source: str = ""
+    _s0: np.ndarray = field(init=False, repr=False)
+    _psi0: np.ndarray = field(init=False, repr=False)
+    _xy0: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        L = np.array([e.length for e in self.elements], dtype=float)
+        self._s0 = np.concatenate([[0.0], np.cumsum(L)])
+        n = len(self.elements)
+        self._psi0 = np.zeros(n + 1)
+        self._xy0 = np.zeros((n + 1, 2))
+        for i, e in enumerate(self.elements):
+            u = np.array([e.length], dtype=float)
+            dpsi = e.kappa0 * e.length + 0.5 * (e.kappa1 - e.kappa0) * e.length
+            self._psi0[i + 1] = self._psi0[i] + dpsi
+            dx, dy = self._local_xy(i, u)
+            c, s_ = math.cos(self._psi0[i]), math.sin(self._psi0[i])
+            self._xy0[i + 1] = self._xy0[i] + [c * dx[0] - s_ * dy[0], s_ * dx[0] + c * dy[0]]
+
+    # -- element lookup -----------------------------------------------------------------------
+    @property
+    def length(self) -> float:
+        """Total route length [m]."""
+        return float(self._s0[-1])
+
+    @property
+    def boundaries(self) -> np.ndarray:
+        """Arc lengths of the element boundaries [m], from 0 to ``length``."""
+        return self._s0.copy()
+
+    def _locate(self, s: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        s = np.asarray(s, dtype=float)
+        if np.any(~np.isfinite(s)):
+            raise ValueError("s must be finite")
+        sc = np.clip(s, 0.0, self.length)
+        i = np.clip(np.searchsorted(self._s0, sc, side="right") - 1, 0, len(self.elements) - 1)
+        return s, i, sc - self._s0[i]
+
+    def _table(self, attr: str) -> np.ndarray:
+        return np.array([getattr(e, attr) for e in self.elements])
+
+    def _ramp(self, s: Any, a0: str, a1: str) -> np.ndarray:
+        s, i, u = self._locate(s)
+        v0, v1 = self._table(a0)[i], self._table(a1)[i]
+        L = self._table("length")[i]
+        return v0 + (v1 - v0) * (u / L)
+
+    # -- along-track functions ----------------------------------------------------------------
+    def curvature(self, s: Any) -> np.ndarray:
+        """Curvature kappa(s) [1/m], + for left-hand curves. ``s`` [m], any shape."""
+        return self._ramp(s, "kappa0", "kappa1")
+
+    def cant(self, s: Any) -> np.ndarray:
+        """Signed cant C(s) [m] (sign of the curvature; linear along transitions)."""
+        return self._ramp(s, "C0", "C1")
+
+    def cant_angle(self, s: Any) -> np.ndarray:
+        """Cant angle phi_t(s) = asin(C / G_c) [rad], signed like the curvature."""
+        return np.arcsin(self.cant(s) / self.contact_distance)
+
+    def heading(self, s: Any) -> np.ndarray:
+        """Heading psi_t(s) [rad] of the centre line, from global x, + counter-clockwise."""
+        s, i, u = self._locate(s)
+        k0, k1 = self._table("kappa0")[i], self._table("kappa1")[i]
+        L = self._table("length")[i]
+        return self._psi0[i] + k0 * u + 0.5 * (k1 - k0) / L * u**2
+
+    def _local_xy(self, i: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position after running u [m] into element i, in the element's start frame."""
+        e = self.elements[i]
+        k0, dk = e.kappa0, (e.kappa1 - e.kappa0) / e.length
+        if dk == 0.0:
+            if k0 == 0.0:
+                return u.copy(), np.zeros_like(u)
+            return np.sin(k0 * u) / k0, (1.0 - np.cos(k0 * u)) / k0
+        # Clothoid: integrate (cos psi, sin psi), psi = k0 u + dk u^2 / 2, by composite
+        # 12-point Gauss-Legendre; panels keep the heading change per panel below 0.2 rad.
+        turn = abs(k0) * e.length + 0.5 * abs(dk) * e.length**2
+        n_pan = max(1, math.ceil(turn / 0.2), math.ceil(e.length / 200.0))
+        x = np.zeros_like(u)
+        y = np.zeros_like(u)
+        for p in range(n_pan):
+            a, b = u * p / n_pan, u * (p + 1) / n_pan
+            half = 0.5 * (b - a)
+            w = (0.5 * (a + b))[..., None] + half[..., None] * _GL_X
+            psi = k0 * w + 0.5 * dk * w**2
+            x += half * (np.cos(psi) @ _GL_W)
+            y += half * (np.sin(psi) @ _GL_W)
+        return x, y
+
+    def position(self, s: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Global position (x, y) [m] of the centre line at arc length s [m]."""
+        s, i, u = self._locate(s)
+        x = np.empty_like(u)
+        y = np.empty_like(u)
+        for k in np.unique(i):
+            m = i == k
+            dx, dy = self._local_xy(int(k), u[m])
+            c, s_ = math.cos(self._psi0[k]), math.sin(self._psi0[k])
+            x[m] = self._xy0[k, 0] + c * dx - s_ * dy
+            y[m] = self._xy0[k, 1] + s_ * dx + c * dy
+        return x, y
+
+    def frame(self, s: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Track frame at s: origin [m] shape (..., 3) and rotation matrix shape (..., 3, 3).
+
+        The columns of the rotation are the frame's x (forward), y (left) and z (up) axes in
+        global coordinates: R = Rz(psi_t) Rx(-phi_t). The origin is on the centre line at
+        rail level (z = 0; no vertical alignment).
+        """
+        x, y = self.position(s)
+        psi = self.heading(s)
+        phi = self.cant_angle(s)
+        origin = np.stack([x, y, np.zeros_like(x)], axis=-1)
+        cp, sp = np.cos(psi), np.sin(psi)
+        cf, sf = np.cos(phi), np.sin(phi)
+        R = np.empty(x.shape + (3, 3))
+        R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = cp, -sp * cf, -sp * sf
+        R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = sp, cp * cf, cp * sf
+        R[..., 2, 0], R[..., 2, 1], R[..., 2, 2] = 0.0, -sf, cf
+        return origin, R
+
+    def speed(self, s: Any) -> np.ndarray:
+        """Speed V(s) [m/s]: the element's set speed, with linear ramps (see ``speed_ramp``)."""
+        s, i, u = self._locate(s)
+        shape = np.shape(s)
+        i, u = np.atleast_1d(i), np.atleast_1d(u)
+        V = self._table("V")
+        L = self._table("length")
+        out = V[i].astype(float)
+        n = len(self.elements)
+        for k in range(n - 1):  # boundary between element k and k+1
+            va, vb = V[k], V[k + 1]
+            if va == vb:
+                continue
+            if va > vb:  # slow down at the end of element k
+                lr = min(self.speed_ramp, 0.5 * L[k])
+                m = (i == k) & (u > L[k] - lr)
+                out[m] = vb + (va - vb) * (L[k] - u[m]) / lr
+            else:  # speed up at the start of element k+1
+                lr = min(self.speed_ramp, 0.5 * L[k + 1])
+                m = (i == k + 1) & (u < lr)
+                out[m] = va + (vb - va) * u[m] / lr
+        return out.reshape(shape)
+
+    def cant_deficiency(self, s: Any, V: Any | None = None) -> np.ndarray:
+        """Cant deficiency D = G_c V^2 |kappa| / g - |C| [m]; negative values are cant excess.
+
+        ``V`` [m/s] defaults to the track's speed profile.
+        """
+        V = self.speed(s) if V is None else np.asarray(V, dtype=float)
+        return self.contact_distance * V**2 * np.abs(self.curvature(s)) / g - np.abs(self.cant(s))
+
+    # -- summaries ----------------------------------------------------------------------------
+    def curves(self) -> list[dict[str, float]]:
+        """One record per circular curve: index, s_start [m], length [m], radius [m] (signed),
+        cant [m] (magnitude), V [m/s], V_eq equilibrium speed [m/s], deficiency [m] (<0 excess),
+        and the largest deficiency and excess anywhere on the curve and its transitions [m]."""
+        out = []
+        for k, e in enumerate(self.elements):
+            if e.kind != "curve":
+                continue
+            lo = self._s0[k - 1] if k > 0 and self.elements[k - 1].kind == "transition" else self._s0[k]
+            hi = (
+                self._s0[k + 2]
+                if k + 1 < len(self.elements) and self.elements[k + 1].kind == "transition"
+                else self._s0[k + 1]
+            )
+            ss = np.linspace(lo, hi, 401)
+            D = self.cant_deficiency(ss)
+            R = 1.0 / e.kappa0
+            phi = math.asin(abs(e.C0) / self.contact_distance)
+            out.append({
+                "index": k,
+                "s_start": float(self._s0[k]),
+                "length": e.length,
+                "radius": R,
+                "cant": abs(e.C0),
+                "V": e.V,
+                "V_eq": math.sqrt(g * abs(R) * math.tan(phi)),
+                "deficiency": float(self.contact_distance * e.V**2 / (g * abs(R)) - abs(e.C0)),
+                "max_deficiency": float(max(D.max(), 0.0)),
+                "max_excess": float(max(-D.min(), 0.0)),
+            })
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """The track as a TOML-ready ``{"track": {...}}`` mapping that ``load_track`` reads back."""
+        els = []
+        for e in self.elements:
+            d: dict[str, Any] = {"type": e.kind, "length": e.length}
+            if e.kind == "curve":
+                d["radius"] = 1.0 / e.kappa0
+                d["cant"] = abs(e.C0)
+            d["speed_kmh"] = e.V * 3.6
+            els.append(d)
+        return {"track": {
+            "name": self.name, "gauge": self.gauge, "contact_distance": self.contact_distance,
+            "speed_kmh": self.elements[0].V * 3.6, "speed_ramp": self.speed_ramp, "elements": els,
+        }}
+
+
+# -- loading ----------------------------------------------------------------------------------
+def _close(a: float, b: float) -> bool:
+    return abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b))
+
+
+def parse_track(t: Table) -> Track:
+    """Build a Track from the ``[track]`` table of a file (strict; raises TrackError)."""
+    name = t.string("name", default="")
+    gauge = t.number("gauge", lo=GAUGE_RANGE[0], hi=GAUGE_RANGE[1], unit="m")
+    G_c = t.number(
+        "contact_distance", lo=gauge, hi=gauge + 0.15, unit="m",
+        default=default_contact_distance(gauge),
+    )
+    V_default = t.number("speed_kmh", lo=0.0, hi=SPEED_MAX_KMH, lo_open=True, unit="km/h") / 3.6
+    ramp = t.number("speed_ramp", lo=0.0, hi=10000.0, lo_open=True, default=100.0, unit="m")
+    c_max = cant_limit(G_c)
+    c_allowed = f"0 <= x <= {c_max:g} [m] (limit for contact-line distance {G_c:g} m)"
+
+    raw: list[dict[str, Any]] = []
+    for e in t.tables("elements", min_length=1):
+        kind = e.choice("type", ELEMENT_TYPES)
+        d: dict[str, Any] = {"kind": kind, "key": e.prefix, "table": e}
+        d["explicit"] = {k for k in ("radius_start", "radius_end", "cant_start", "cant_end")
+                         if kind == "transition" and e.has(k)}
+        d["length"] = e.number("length", lo=0.0, hi=1e6, lo_open=True, unit="m")
+        speed = e.number("speed_kmh", lo=0.0, hi=SPEED_MAX_KMH, lo_open=True, default=None)
+        d["V"] = None if speed is None else speed / 3.6
+        if kind == "curve":
+            R = _radius(e, "radius")
+            C = e.number("cant", lo=0.0, hi=CANT_MAX, default=0.0, unit="m")
+            if C > c_max:
+                raise e.fail("cant", f"value {C:g} out of range (allowed: {c_allowed})")
+            d["k"] = (1.0 / R, 1.0 / R)
+            d["C"] = (math.copysign(C, R), math.copysign(C, R))
+        elif kind == "tangent":
+            d["k"] = (0.0, 0.0)
+            d["C"] = (0.0, 0.0)
+        else:
+            k0 = 1.0 / _radius(e, "radius_start") if e.has("radius_start") else None
+            k1 = 1.0 / _radius(e, "radius_end") if e.has("radius_end") else None
+            for key in ("cant_start", "cant_end"):
+                if e.has(key):
+                    v = e.number(key, lo=-CANT_MAX, hi=CANT_MAX, unit="m (signed like the curve)")
+                    if abs(v) > c_max:
+                        raise e.fail(key, f"value {v:g} out of range (allowed: |x| <= {c_max:g} m)")
+            c0 = e.number("cant_start", default=None) if e.has("cant_start") else None
+            c1 = e.number("cant_end", default=None) if e.has("cant_end") else None
+            d["k"] = (k0, k1)
+            d["C"] = (c0, c1)
+        e.finish()
+        raw.append(d)
+
+    # Transitions take unspecified end values from their neighbours; then check continuity.
+    n = len(raw)
+    for j, d in enumerate(raw):
+        if d["kind"] != "transition":
+            continue
+        for end, nb, nb_end, word in ((0, j - 1, 1, "start"), (1, j + 1, 0, "end")):
+            for q in ("k", "C"):
+                if d[q][end] is not None:
+                    continue
+                if 0 <= nb < n and raw[nb]["kind"] != "transition":
+                    val = raw[nb][q][nb_end]
+                elif not (0 <= nb < n):
+                    val = 0.0  # a route starts and ends straight and level unless told
+                else:
+                    key = ("radius_" if q == "k" else "cant_") + word
+                    raise d["table"].fail(
+                        key, "needed: the neighbouring element is also a transition "
+                        "(give radius_start/radius_end and cant_start/cant_end explicitly)",
+                    )
+                pair = list(d[q])
+                pair[end] = val
+                d[q] = tuple(pair)
+    for j in range(1, n):
+        a, b = raw[j - 1], raw[j]
+        for q, what, key_b in (("k", "curvature", "radius"), ("C", "cant", "cant")):
+            if not _close(a[q][1], b[q][0]):
+                if b["kind"] == "transition" and key_b + "_start" in b["explicit"]:
+                    key = f"{b['key']}.{key_b}_start"
+                elif a["kind"] == "transition" and key_b + "_end" in a["explicit"]:
+                    key = f"{a['key']}.{key_b}_end"
+                elif b["kind"] == "curve":
+                    key = f"{b['key']}.{key_b}"
+                else:
+                    key = f"{b['key']}.type"
+                raise TrackError(
+                    t.file, key,
+                    f"{what} does not meet the neighbouring element at s = "
+                    f"{sum(r['length'] for r in raw[:j]):g} m ({_show(q, a[q][1])} before, "
+                    f"{_show(q, b[q][0])} after); consecutive elements must join continuously "
+                    "(put a transition between different curves)",
+                )
+    elements = []
+    V = V_default
+    for d in raw:
+        V = d["V"] if d["V"] is not None else V_default
+        elements.append(Element(d["kind"], d["length"], *d["k"], *d["C"], V))
+    return Track(elements, gauge, G_c, ramp, name, t.file)
+
+
+def _show(q: str, v: float) -> str:
+    if q == "k":
+        return "straight" if v == 0 else f"R = {1.0 / v:g} m"
+    return f"C = {v:g} m"
+
+
+def _radius(e: Table, key: str) -> float:
+    R = e.number(key, unit="m, + left, - right")
+    if not abs(R) >= R_MIN:
+        raise e.fail(key, f"value {R:g} out of range (allowed: |x| >= {R_MIN:g} [m], signed)")
+    return R
+
+
+def load_track(path: str | Path, _depth: int = 0) -> Track:
+    """Read a track file, or the track of a scenario file, strictly.
+
+    A file holds its track inline as ``[track]`` with ``[[track.elements]]``, or names a track
+    file with a top-level ``track = "other.toml"`` (relative to the file). Other top-level
+    tables of scenario files are left to their own loaders.
+
+    Parameters
+    ----------
+    path : str or Path
+        Track or scenario file (TOML).
+
+    Raises
+    ------
+    TrackError
+        Naming the file, the key and the allowed range.
+    """
+    path = Path(path)
+    data = read_toml(path, TrackError)
+    top = Table(data, str(path), "", TrackError)
+    for key in data:
+        if key != "track" and key not in SCENARIO_SECTIONS:
+            raise top.fail(key, f"unknown key (allowed: track, {', '.join(SCENARIO_SECTIONS)})")
+    if "track" not in data:
+        raise top.fail("track", "missing key (a [track] table or track = \"FILE\")")
+    ref = data["track"]
+    if isinstance(ref, str):
+        target = (path.parent / ref).resolve()
+        if _depth > 4:
+            raise top.fail("track", "track files name each other in a loop")
+        if not target.is_file():
+            raise top.fail("track", f"names {ref!r}, which is not a file next to this one")
+        return load_track(target, _depth + 1)
+    t = top.table("track")
+    track = parse_track(t)
+    t.finish()
+    return track
