@@ -13,7 +13,6 @@ from .errors import (
     RailvizError,
     TrackError,
 )
-
 from .rig import RigProgramme, load_rig
 from .track import Track, load_track
 from .variables import CHANNELS, Channel
