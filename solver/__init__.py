@@ -14,6 +14,7 @@ from .errors import (
     TrackError,
 )
 from .rig import RigProgramme, load_rig
+from .solution import Solution
 from .track import Track, load_track
 from .variables import CHANNELS, Channel
 
@@ -28,6 +29,7 @@ __all__ = [
     "ParameterError",
     "RailvizError",
     "RigProgramme",
+    "Solution",
     "Track",
     "TrackError",
     "__version__",

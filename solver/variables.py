@@ -49,6 +49,12 @@ def _build() -> dict[str, Channel]:
     for body in ("carbody", "bogie1", "bogie2"):
         for k, (u, d) in dof.items():
             ch.append(Channel(f"{body}.{k}", u, f"{body} {d}"))
+    bodies = ("carbody", "bogie1", "bogie2", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
+    for body in bodies:  # global poses, for the 3-D views (Rerun, web app)
+        for a in "xyz":
+            ch.append(Channel(f"{body}.pos_{a}", "m", f"{body} global position {a}"))
+        for a in "wxyz":
+            ch.append(Channel(f"{body}.quat_{a}", "-", f"{body} global orientation quaternion {a}"))
     for i in range(1, 5):
         for k in ("y", "z", "roll", "yaw"):
             u, d = dof[k]
@@ -59,6 +65,7 @@ def _build() -> dict[str, Channel]:
                 Channel(f"{w}.q", "N", f"wheel load Q, axle {i} {word}"),
                 Channel(f"{w}.y", "N", f"lateral wheel-rail force Y, axle {i} {word}"),
                 Channel(f"{w}.yq", "-", f"derailment quotient Y/Q, axle {i} {word}"),
+                Channel(f"{w}.patches", "-", f"number of contact patches, axle {i} {word}"),
             ]
     for j in range(1, 5):
         ch += [

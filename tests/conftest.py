@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import matplotlib
 import pytest
 
 matplotlib.use("Agg")
-os.environ.setdefault("RERUN", "off")
 
 ROOT = Path(__file__).resolve().parents[1]
 SAMPLES = ROOT / "sample_tracks"
