@@ -14,6 +14,7 @@ from .errors import (
     TrackError,
 )
 from .rig import RigProgramme, load_rig
+from .scenario import Scenario, SolverSettings, load_scenario
 from .solution import Solution
 from .track import Track, load_track
 from .variables import CHANNELS, Channel
@@ -29,10 +30,13 @@ __all__ = [
     "ParameterError",
     "RailvizError",
     "RigProgramme",
+    "Scenario",
     "Solution",
+    "SolverSettings",
     "Track",
     "TrackError",
     "__version__",
     "load_rig",
+    "load_scenario",
     "load_track",
 ]

@@ -480,3 +480,59 @@ def load_track(path: str | Path, _depth: int = 0) -> Track:
     track = parse_track(t)
     t.finish()
     return track
+
+
+def track_from_dict(data: dict[str, Any], source: str = "<input>") -> Track:
+    """Build a Track from a ``{"track": {...}}`` mapping with the file format's rules.
+
+    Errors name ``source`` as the file (the web app passes ``"<web app>"``).
+    """
+    top = Table(data, source, "", TrackError)
+    t = top.table("track")
+    track = parse_track(t)
+    t.finish()
+    top.finish()
+    return track
+
+
+def single_curve(
+    radius: float,
+    cant: float,
+    speed_kmh: float,
+    transition_length: float = 50.0,
+    curve_length: float = 100.0,
+    tangent_before: float = 100.0,
+    tangent_after: float = 200.0,
+    gauge: float = 1.067,
+    contact_distance: float | None = None,
+    source: str = "<input>",
+) -> Track:
+    """Tangent, transition, circular curve, transition, tangent (the paper's single curve).
+
+    Parameters
+    ----------
+    radius : float
+        Curve radius [m], + left.
+    cant : float
+        Cant of the curve [m].
+    speed_kmh : float
+        Speed [km/h].
+    transition_length, curve_length, tangent_before, tangent_after : float
+        Element lengths [m].
+    gauge : float
+        Track gauge [m].
+    contact_distance : float, optional
+        G_c [m] (default from the gauge).
+    """
+    tr: dict[str, Any] = {"name": f"Single curve R{radius:g} C{cant * 1e3:g}", "gauge": gauge,
+                          "speed_kmh": speed_kmh}
+    if contact_distance is not None:
+        tr["contact_distance"] = contact_distance
+    tr["elements"] = [
+        {"type": "tangent", "length": tangent_before},
+        {"type": "transition", "length": transition_length},
+        {"type": "curve", "length": curve_length, "radius": radius, "cant": cant},
+        {"type": "transition", "length": transition_length},
+        {"type": "tangent", "length": tangent_after},
+    ]
+    return track_from_dict({"track": tr}, source)

@@ -1,0 +1,283 @@
+"""Scenario files -> typed Scenario objects (DESIGN §8).
+
+A scenario is one TOML file: the track (inline ``[track]`` or ``track = "file.toml"``) or a rig
+programme (``[rig]``), and the tables below. Every table is optional except the track or rig;
+defaults are the paper's settings. Overrides (``load_scenario(path, **{"lv.offset_deg":
+[...]})`` or ``railviz run --set solver.h_a=5e-4``) are applied to the parsed TOML before it is
+checked, so they get the same messages and ranges as the file.
+
+Tables and keys
+---------------
+=====================  ==========================================================  ========
+key                    meaning                                                     unit
+=====================  ==========================================================  ========
+scenario.name          label                                                       -
+scenario.vehicle       parameter set name (``solver/parameter_sets/NAME.toml``)    -
+scenario.s_start       carbody start position on the track                         m
+scenario.s_end         end position (default: track length)                        m
+lv.offset_deg          initial lever offsets theta_0 of LV 1..4 (+ towards supply) deg
+lv.dead_zone_deg       override of the LV dead zone half-width                     deg
+air.kappa              override of the polytropic index (1.0 .. 1.4)               -
+solver.h_v_max         vehicle step on constant-curvature sections                 s
+solver.h_v_min         smallest vehicle step (halving stops here)                  s
+solver.h_v_transition  vehicle step on transitions and near element boundaries     s
+solver.h_a             air integration step (RK4)                                  s
+solver.tol_force       Newton residual tolerance                                   N
+solver.tol_step        Newton step tolerance                                       m
+solver.max_iter        Newton iterations per step                                  -
+solver.creep_law       levi_chartet | johnson_vermeulen | polach                   -
+solver.mu              friction coefficient                                        -
+output.decimate_rrd    keep every n-th step in the Rerun recording                 -
+=====================  ==========================================================  ========
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .datafile import SCENARIO_SECTIONS, Table, read_toml
+from .errors import DataFileError
+from .rig import RigProgramme, load_rig
+from .track import Track, load_track
+
+CREEP_LAWS = ("levi_chartet", "johnson_vermeulen", "polach")
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Numerical settings of the co-simulation (DESIGN §7). Steps [s], tolerances [N], [m]."""
+
+    h_v_max: float = 0.5
+    h_v_min: float = 1e-3
+    h_v_transition: float = 0.1
+    h_a: float = 1e-3
+    tol_force: float = 1e-3
+    tol_step: float = 1e-9
+    max_iter: int = 25
+    creep_law: str = "levi_chartet"
+    mu: float = 0.3
+
+
+@dataclass
+class Scenario:
+    """One runnable case.
+
+    Parameters
+    ----------
+    name : str
+        Label (file stem if the file gives none).
+    vehicle : str
+        Parameter set name or path.
+    track : Track or None
+        Route for travelling runs.
+    rig : RigProgramme or None
+        Programme for stationary rig runs (no travel).
+    lv_offset : tuple of 4 float
+        Initial LV lever offsets theta_0 [rad], LV 1..4, + towards supply.
+    lv_dead_zone : float or None
+        Override of the LV dead zone half-width [rad].
+    kappa : float or None
+        Override of the polytropic index [-].
+    s_start, s_end : float
+        Carbody travel range [m] (track runs).
+    solver : SolverSettings
+        Numerical settings.
+    decimate_rrd : int
+        Row decimation for recordings.
+    source : str
+        File it came from; ``text`` its text (kept in the outputs' metadata).
+    """
+
+    name: str
+    vehicle: str = "narrow_gauge_emu"
+    track: Track | None = None
+    rig: RigProgramme | None = None
+    lv_offset: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    lv_dead_zone: float | None = None
+    kappa: float | None = None
+    s_start: float = 0.0
+    s_end: float | None = None
+    solver: SolverSettings = field(default_factory=SolverSettings)
+    decimate_rrd: int = 1
+    source: str = ""
+    text: str = ""
+    overrides: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def is_rig(self) -> bool:
+        return self.rig is not None
+
+
+def _apply_override(data: dict[str, Any], key: str, value: Any, file: str) -> None:
+    parts = key.split(".")
+    d = data
+    for p in parts[:-1]:
+        nxt = d.setdefault(p, {})
+        if not isinstance(nxt, dict):
+            raise DataFileError(file, key, f"cannot set: {p!r} is not a table")
+        d = nxt
+    d[parts[-1]] = value
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``"solver.h_a=5e-4"`` -> ("solver.h_a", 0.0005); values are read as TOML values
+    (numbers, true/false, "strings", [arrays]); bare words are taken as strings."""
+    import tomllib
+
+    if "=" not in text:
+        raise DataFileError("--set", text, "expected KEY=VALUE, e.g. solver.h_a=5e-4")
+    key, raw = (x.strip() for x in text.split("=", 1))
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def load_scenario(path: str | Path, **overrides: Any) -> Scenario:
+    """Read a scenario file strictly; ``overrides`` map dotted keys to values.
+
+    Raises
+    ------
+    DataFileError
+        Naming the file, the key and the allowed range.
+    """
+    path = Path(path)
+    data = read_toml(path)
+    text = path.read_text(encoding="utf-8")
+    for k, v in overrides.items():
+        if not k.startswith("track."):  # track overrides are applied by _load_track_from
+            _apply_override(data, k, v, str(path))
+    file = str(path)
+    top = Table(data, file)
+    for key in data:
+        if key != "track" and key not in SCENARIO_SECTIONS:
+            raise top.fail(key, f"unknown key (allowed: track, {', '.join(SCENARIO_SECTIONS)})")
+    sc = top.table("scenario", default=None)
+    name = sc.string("name", default=path.stem)
+    vehicle = sc.string("vehicle", default="narrow_gauge_emu")
+    s_start = sc.number("s_start", lo=0.0, default=0.0, unit="m")
+    s_end = sc.number("s_end", lo=0.0, lo_open=True, default=None, unit="m")
+    sc.finish()
+
+    track = rig = None
+    if "rig" in data and "track" in data:
+        raise top.fail("rig", "a scenario has either a track or a rig programme, not both")
+    if "rig" in data:
+        rig = _load_rig_from(path, data)
+    elif "track" in data:
+        track = _load_track_from(path, data, overrides)
+        if s_end is not None and s_end > track.length:
+            raise top.fail("scenario.s_end", f"value {s_end:g} out of range (allowed: s_start < x <= "
+                           f"{track.length:g} [m], the track length)")
+        if s_start >= (s_end if s_end is not None else track.length):
+            raise top.fail("scenario.s_start", "must lie before s_end / the end of the track")
+    else:
+        raise top.fail("track", "missing key (a [track] table, track = \"FILE\", or a [rig] table)")
+
+    lv = top.table("lv", default=None)
+    off = lv.numbers("offset_deg", length=4, lo=-10.0, hi=10.0, default=[0.0] * 4, unit="deg")
+    dz = lv.number("dead_zone_deg", lo=0.0, hi=10.0, default=None, unit="deg")
+    lv.finish()
+    air = top.table("air", default=None)
+    kappa = air.number("kappa", lo=1.0, hi=1.4, default=None)
+    air.finish()
+    so = top.table("solver", default=None)
+    d = SolverSettings()
+    settings = SolverSettings(
+        h_v_max=so.number("h_v_max", lo=1e-4, hi=10.0, default=d.h_v_max, unit="s"),
+        h_v_min=so.number("h_v_min", lo=1e-6, hi=1.0, default=d.h_v_min, unit="s"),
+        h_v_transition=so.number("h_v_transition", lo=1e-4, hi=10.0, default=d.h_v_transition, unit="s"),
+        h_a=so.number("h_a", lo=1e-6, hi=0.1, default=d.h_a, unit="s"),
+        tol_force=so.number("tol_force", lo=1e-9, hi=1e3, lo_open=True, default=d.tol_force, unit="N"),
+        tol_step=so.number("tol_step", lo=1e-15, hi=1e-3, default=d.tol_step, unit="m"),
+        max_iter=so.integer("max_iter", lo=1, hi=1000, default=d.max_iter),
+        creep_law=so.choice("creep_law", CREEP_LAWS, default=d.creep_law),
+        mu=so.number("mu", lo=0.01, hi=1.0, default=d.mu),
+    )
+    so.finish()
+    if settings.h_a > settings.h_v_max:
+        raise so.fail("h_a", f"value {settings.h_a:g} out of range (allowed: x <= h_v_max = "
+                      f"{settings.h_v_max:g} [s]; the air step must not exceed the vehicle step)")
+    if settings.h_v_min > settings.h_v_max:
+        raise so.fail("h_v_min", f"must not exceed h_v_max = {settings.h_v_max:g} s")
+    out = top.table("output", default=None)
+    decimate = out.integer("decimate_rrd", lo=1, hi=10000, default=1)
+    out.finish()
+    top.table("meta", default=None)  # free-form: read but not checked
+    top.has("track") and top._read.add("track")  # read by load_track
+    top.has("rig") and top._read.add("rig")  # read by load_rig
+    for k in ("vehicle", "contact", "dynamic"):
+        if k in data:
+            raise top.fail(k, "not supported in scenario files yet (use scenario.vehicle)")
+    top.finish()
+    return Scenario(
+        name=name, vehicle=vehicle, track=track, rig=rig,
+        lv_offset=tuple(math.radians(x) for x in off),
+        lv_dead_zone=None if dz is None else math.radians(dz), kappa=kappa,
+        s_start=s_start, s_end=s_end, solver=settings, decimate_rrd=decimate,
+        source=str(path), text=text, overrides=dict(overrides),
+    )
+
+
+def _load_track_from(path: Path, data: dict[str, Any], overrides: dict[str, Any]) -> Track:
+    if not any(k.startswith("track.") for k in overrides):
+        return load_track(path)
+    # overrides touch the track: write the merged data beside the file and load that
+    import tempfile
+
+    merged = copy.deepcopy(data)
+    if isinstance(merged.get("track"), str):
+        target = path.parent / merged["track"]
+        merged["track"] = read_toml(target)["track"]
+    for k, v in overrides.items():
+        if k.startswith("track."):
+            _apply_override(merged, k, v, str(path))
+    with tempfile.TemporaryDirectory() as td:
+        p = Path(td) / path.name
+        p.write_text(_dumps({"track": merged["track"]}), encoding="utf-8")
+        try:
+            return load_track(p)
+        except DataFileError as err:
+            raise type(err)(str(path), err.key, err.problem + " (after --set overrides)") from None
+
+
+def _load_rig_from(path: Path, data: dict[str, Any]) -> RigProgramme:
+    return load_rig(path)
+
+
+def _dumps(d: dict[str, Any], prefix: str = "") -> str:
+    """Minimal TOML writer for track tables (numbers, strings, bools, tables, arrays of tables)."""
+    lines, tables = [], []
+    for k, v in d.items():
+        if isinstance(v, dict):
+            tables.append((k, v))
+        elif isinstance(v, list) and v and all(isinstance(x, dict) for x in v):
+            tables.append((k, v))
+        else:
+            lines.append(f"{k} = {_value(v)}")
+    out = "\n".join(lines) + ("\n" if lines else "")
+    for k, v in tables:
+        full = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict):
+            out += f"\n[{full}]\n" + _dumps(v, full)
+        else:
+            for item in v:
+                out += f"\n[[{full}]]\n" + _dumps(item, full)
+    return out
+
+
+def _value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
