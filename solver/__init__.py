@@ -15,7 +15,9 @@ from .errors import (
 )
 from .rig import RigProgramme, load_rig
 from .scenario import Scenario, SolverSettings, load_scenario
+from .simulation import simulate
 from .solution import Solution
+from .summary import key_figures
 from .track import Track, load_track
 from .variables import CHANNELS, Channel
 
@@ -37,6 +39,8 @@ __all__ = [
     "TrackError",
     "__version__",
     "load_rig",
+    "key_figures",
     "load_scenario",
+    "simulate",
     "load_track",
 ]

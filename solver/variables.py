@@ -75,12 +75,18 @@ def _build() -> dict[str, Channel]:
             Channel(f"spring{j}.f", "N", f"air spring {j} vertical force"),
             Channel(f"lv{j}.theta", "rad", f"levelling valve {j} lever angle theta_L"),
             Channel(f"lv{j}.mdot", "kg/s", f"levelling valve {j} mass flow (+ supply)"),
+            Channel(f"lv{j}.m_supplied", "kg", f"levelling valve {j} cumulative air mass supplied"),
+            Channel(f"lv{j}.m_exhausted", "kg", f"levelling valve {j} cumulative air mass exhausted"),
+            Channel(f"spring{j}.m_a", "kg", f"air mass in air spring {j}"),
+            Channel(f"spring{j}.m_b", "kg", f"air mass in reservoir {j}"),
             Channel(f"orifice{j}.mdot", "kg/s", f"orifice {j} mass flow (+ spring to reservoir)"),
         ]
     for k in (1, 2):
         ch.append(
             Channel(f"dpv{k}.mdot", "kg/s", f"differential pressure valve {k} flow (+ right to left)")
         )
+    for i in range(1, 5):
+        ch.append(Channel(f"axle{i}.dq", "-", f"wheel-load unbalance (Q_l - Q_r)/(Q_l + Q_r), axle {i}"))
     return {c.name: c for c in ch}
 
 
