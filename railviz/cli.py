@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 COMMANDS: list[str] = [
     "railviz.cmd_track",
+    "railviz.cmd_run",
     "railviz.cmd_rrd2parquet",
 ]
 

@@ -1,0 +1,146 @@
+"""``railviz run SCENARIO``: headless run writing Parquet, summary, figures (and .rrd).
+
+Output goes to ``exports/<scenario>-<timestamp>/`` (or ``--out DIR``): the folder is filled
+under a temporary name and renamed when complete, so a folder that exists is whole.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import shutil
+import time
+from datetime import datetime
+from pathlib import Path
+from typing import Any
+
+from solver import key_figures, load_scenario, simulate
+from solver.scenario import parse_override
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run", help="run a scenario headless: Parquet, summary.json, figures, optional .rrd",
+        description="Run a scenario file and write solution.parquet (one row per vehicle step), "
+        "summary.json (key figures) and PNG figures into exports/<scenario>-<timestamp>/.",
+    )
+    p.add_argument("scenario", type=Path,
+                   help="scenario file (TOML), e.g. sample_tracks/single_curve_r160.toml")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scenario key, e.g. --set solver.h_a=5e-4 "
+                   "--set 'lv.offset_deg=[1,-1,-1,1]'")
+    p.add_argument("--out", type=Path, help="output folder (default exports/<scenario>-<timestamp>)")
+    p.add_argument("--method", choices=("quasi-static", "dynamic"), default="quasi-static")
+    p.add_argument("--rrd", action="store_true", help="also write recording.rrd (Rerun)")
+    p.add_argument("--rerun-serve", nargs="?", const=9876, type=int, metavar="PORT",
+                   help="stream live to a Rerun gRPC server on 127.0.0.1:PORT and serve the web viewer")
+    p.add_argument("--rerun-connect", metavar="URL", help="push live to a running Rerun viewer")
+    p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _json_clean(v: Any) -> Any:
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _json_clean(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_json_clean(x) for x in v]
+    return v
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from railviz.export import write_parquet
+
+    overrides = dict(parse_override(o) for o in args.overrides)
+    sc = load_scenario(args.scenario, **overrides)
+    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+    out = args.out or Path("exports") / f"{args.scenario.stem}-{stamp}"
+    if out.exists() and any(out.iterdir()):
+        from solver.errors import RailvizError
+
+        raise RailvizError(f"--out {out}: folder exists and is not empty (choose another)")
+    tmp = out.with_name(f".{out.name}.partial{os.getpid()}")
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    tmp.mkdir(parents=True)
+
+    live = None
+    if args.rerun_serve is not None or args.rerun_connect:
+        live = _live_writer(args, tmp)
+
+    bar = tqdm(total=1000, desc=sc.name[:40], unit="‰", disable=args.quiet, leave=False)
+
+    def progress(frac: float, block: Any) -> None:
+        bar.n = int(1000 * min(max(frac, 0.0), 1.0))
+        bar.refresh()
+        if live is not None and block is not None and len(block):
+            live.send(block)
+
+    t0 = time.perf_counter()
+    try:
+        sol = simulate(sc, method=args.method, progress=progress)
+    finally:
+        bar.close()
+    wall = time.perf_counter() - t0
+    sol.meta.update({"scenario": sc.name, "scenario_file": str(args.scenario),
+                     "scenario_text": sc.text, "overrides": {k: str(v) for k, v in overrides.items()},
+                     "method": args.method, "wall_time_s": wall})
+    try:
+        write_parquet(sol, tmp / "solution.parquet")
+        figs = key_figures(sol)
+        figs["wall_time_s"] = wall
+        (tmp / "summary.json").write_text(json.dumps(_json_clean(figs), indent=2), encoding="utf-8")
+        if not args.no_figures:
+            from railviz.figures import run_figures
+
+            run_figures(sol, tmp)
+        if args.rrd:
+            from railviz.rerun_log import write_rrd
+
+            write_rrd(sol, tmp / "recording.rrd", decimate=sc.decimate_rrd)
+        if live is not None:
+            live.close()
+        out.parent.mkdir(parents=True, exist_ok=True)
+        if out.exists():
+            out.rmdir()
+        os.replace(tmp, out)
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    print(f"{sc.name}: {len(sol)} steps in {wall:.2f} s, status {sol.meta.get('status')}")
+    _print_summary(figs)
+    print(f"wrote {out}/")
+    return 0 if sol.complete else 1
+
+
+def _print_summary(f: dict[str, Any]) -> None:
+    if "max_yq" in f:
+        print(f"  max Y/Q {f['max_yq']:.3f} ({f['max_yq_wheel']}), max unloading ratio "
+              f"{f['max_unloading_ratio']:.3f} ({f['max_unloading_wheel']})")
+    for r in f.get("residual_imbalance", [])[:8]:
+        if r["change"] == r["change"]:
+            print(f"  curve {r['curve']} axle {r['axle']}: unbalance before {100 * r['before']:+.2f} %,"
+                  f" after {100 * r['after']:+.2f} %")
+    for j, m in f.get("lv_air_mass", {}).items():
+        print(f"  LV{j}: supplied {1e3 * m['supplied_kg']:.2f} g, exhausted {1e3 * m['exhausted_kg']:.2f} g")
+
+
+def _live_writer(args: argparse.Namespace, folder: Path):
+    import rerun as rr
+
+    from railviz.rerun_log import RecordingWriter
+
+    grpc = None
+    if args.rerun_serve is not None:
+        grpc = rr.GrpcServerSink(bind_ip="127.0.0.1", port=args.rerun_serve)
+    w = RecordingWriter(None, grpc=grpc, connect_url=args.rerun_connect)
+    if grpc is not None:
+        uri = f"rerun+http://127.0.0.1:{args.rerun_serve}/proxy"
+        print(f"Rerun gRPC stream on {uri}")
+    return w
