@@ -1,0 +1,77 @@
+"""Equivalent conicity and flange-contact position from a contact table.
+
+Symbols
+-------
+=========  ===================================================================  ====
+symbol     meaning                                                              unit
+=========  ===================================================================  ====
+y          wheelset lateral displacement                                        m
+delta_r    rolling-radius difference r_left - r_right at rigid contact          m
+A          amplitude of a sinusoidal lateral motion y = A sin(t)                m
+lambda_e   equivalent conicity                                                  -
+=========  ===================================================================  ====
+
+Harmonic linearisation (describing function) of delta_r, as used for the equivalent conicity
+(EN 15302): the first Fourier coefficient of delta_r(A sin t) divided by 2A,
+
+    lambda_e(A) = 1/(pi A) * integral_0^pi delta_r(A sin t) sin t dt,
+
+which returns lambda for a cone (delta_r = 2 lambda y).
+
+References
+----------
+EN 15302:2021, Railway applications - Wheel-rail contact geometry parameters - Definitions and
+methods for evaluation.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import numpy.typing as npt
+
+from ..errors import RailvizError
+from .table import ContactTable
+
+__all__ = ["GAP_IN_CONTACT", "equivalent_conicity", "flange_contact_y", "patches_in_contact"]
+
+FloatArray = npt.NDArray[np.float64]
+
+#: a patch counts as in contact at the rigid position when its gap is below this [m]
+GAP_IN_CONTACT = 1e-6
+
+
+def equivalent_conicity(y: FloatArray, delta_r: FloatArray, amplitude: float) -> float:
+    """Equivalent conicity by harmonic linearisation of delta_r(y) [-].
+
+    Parameters
+    ----------
+    y : ndarray
+        Lateral displacements, increasing [m].
+    delta_r : ndarray
+        Rolling-radius difference r_left - r_right [m].
+    amplitude : float
+        Amplitude of the sinusoidal wheelset motion [m], > 0 and inside the range of y.
+    """
+    if not 0.0 < amplitude <= min(-y[0], y[-1]):
+        raise RailvizError(f"conicity amplitude {amplitude * 1e3:g} mm outside the table range "
+                           f"0..{min(-y[0], y[-1]) * 1e3:g} mm")
+    t = np.linspace(0.0, math.pi, 4001)
+    f = np.interp(amplitude * np.sin(t), y, delta_r) * np.sin(t)
+    return float(np.trapezoid(f, t) / (math.pi * amplitude))
+
+
+def patches_in_contact(table: ContactTable) -> npt.NDArray[np.int64]:
+    """Number of patches in contact at the rigid position, shape (n, 2) [side] [-]."""
+    P = table.patch
+    return (P["exists"] & (P["g"] <= GAP_IN_CONTACT)).sum(axis=2)
+
+
+def flange_contact_y(table: ContactTable) -> float | None:
+    """Smallest |y| at which a flange patch is in rigid contact on either wheel [m]
+    (``None`` if never inside the table)."""
+    g = table.patch["g"][:, :, 1]
+    ex = table.patch["exists"][:, :, 1]
+    hit = (ex & (g <= GAP_IN_CONTACT)).any(axis=1)
+    return float(np.abs(table.y[hit]).min()) if hit.any() else None
