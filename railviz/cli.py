@@ -16,7 +16,6 @@ from collections.abc import Sequence
 COMMANDS: list[str] = [
     "railviz.cmd_track",
     "railviz.cmd_contact",
-    "railviz.cmd_contact",
     "railviz.cmd_run",
     "railviz.cmd_rrd2parquet",
     "railviz.cmd_sweep",
