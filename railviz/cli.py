@@ -16,6 +16,7 @@ from collections.abc import Sequence
 COMMANDS: list[str] = [
     "railviz.cmd_track",
     "railviz.cmd_contact",
+    "railviz.cmd_airspring",
     "railviz.cmd_run",
     "railviz.cmd_rrd2parquet",
     "railviz.cmd_sweep",
