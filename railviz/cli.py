@@ -19,6 +19,7 @@ COMMANDS: list[str] = [
     "railviz.cmd_airspring",
     "railviz.cmd_run",
     "railviz.cmd_rrd2parquet",
+    "railviz.cmd_serve",
     "railviz.cmd_sweep",
 ]
 

@@ -1,0 +1,308 @@
+"""Server-side tests of the web app (no browser): handles, SI conversion, debounce/cancel,
+refusals, saving, Rerun link, the serve command. The solver is the fake of fake_solver.py."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+import threading
+import time
+import urllib.request
+
+import numpy as np
+import pytest
+from fake_solver import FakeSolver
+
+from railviz.app import DEFAULT_SCENARIO, RailvizApp, sample_scenarios
+from railviz.export import read_parquet
+from railviz.gui import UIValues, build_scenario, dead_zone_deg
+from solver import RailvizError
+
+
+@pytest.fixture
+def threads_before():
+    return set(threading.enumerate())
+
+
+@pytest.fixture
+def make_app(tmp_path, threads_before):
+    apps = []
+
+    def _make(fake=None, **kw):
+        kw.setdefault("run_on_start", False)
+        app = RailvizApp(fake or FakeSolver(run_time=0.2), port=0, light=True,
+                         export_dir=tmp_path / "exports", debounce=0.15, **kw)
+        apps.append(app)
+        return app
+
+    yield _make
+    for app in apps:
+        app.stop()
+    time.sleep(0.2)
+    left = [t.name for t in set(threading.enumerate()) - threads_before if t.is_alive()]
+    assert left == [], f"threads left behind: {left}"
+
+
+def test_ui_app_builds_on_port_zero_with_all_handles(make_app):
+    fake = FakeSolver(run_time=0.1)
+    app = make_app(fake, run_on_start=True)
+    assert app.port > 0 and app.url.startswith("http://127.0.0.1:")
+    c = app.controls
+    for name in ("scenario", "vehicle", "radius", "direction", "cant", "transition", "curve",
+                 "speed", "creep_law", "mu", "run", "stop", "auto_run", "progress", "status",
+                 "scrub", "play", "follow", "key_figures", "save", "rerun", "files"):
+        assert getattr(c, name) is not None, name
+    dz = dead_zone_deg("narrow_gauge_emu")  # 1.5 deg until the parameter set carries its own
+    assert len(c.lv) == 4 and all(f"DZ ±{dz:g}°" in h.label and f"dead zone ±{dz:g}°" in h.hint
+                                  for h in c.lv)
+    assert len(app.plots.handles) == 4
+    assert set(app.scenarios) >= {"single_curve_r160", "stationary_rig", "long_route_20km"}
+    assert app.worker.wait_idle(10)
+    assert [r.status for r in app.worker.runs] == ["complete"]
+    assert app.solution is fake.returned[-1]
+    # the bodies are drawn where the last row puts them
+    pos, _ = app.scene.last_pose["carbody"]
+    np.testing.assert_array_equal(pos, [app.solution[f"carbody.pos_{a}"][-1] for a in "xyz"])
+    assert "max Y/Q" in c.key_figures.content
+    assert app.errors == [] and app.worker.errors == []
+
+
+def test_ui_inputs_reach_the_solver_in_si_units(make_app):
+    fake = FakeSolver(run_time=0.05)
+    app = make_app(fake)
+    c = app.controls
+    c.radius.value, c.direction.value, c.cant.value = 250.0, "right", 80.0
+    c.transition.value, c.curve.value, c.speed.value = 40.0, 120.0, 35.0
+    for h, v in zip(c.lv, (1.2, -0.7, 0.0, 2.5), strict=True):
+        h.value = v
+    c.creep_law.value, c.mu.value = "polach", 0.25
+    assert app.run_now()
+    assert app.worker.wait_idle(10)
+    sc = fake.calls[-1]
+    kinds = [(e.kind, e.length) for e in sc.track.elements]
+    assert kinds == [("tangent", 100.0), ("transition", 40.0), ("curve", 120.0), ("transition", 40.0),
+                     ("tangent", 200.0)]  # tangents and G_c kept from single_curve_r160.toml
+    curve = sc.track.elements[2]
+    assert curve.kappa0 == -1.0 / 250.0  # right-hand: negative curvature [1/m]
+    assert curve.C0 == -0.080  # [m], signed like the curvature
+    assert curve.V == 35.0 / 3.6  # [m/s]
+    assert sc.track.contact_distance == 1.12
+    assert sc.lv_offset == tuple(math.radians(x) for x in (1.2, -0.7, 0.0, 2.5))  # [rad]
+    assert (sc.solver.creep_law, sc.solver.mu) == ("polach", 0.25)
+
+
+def test_ui_twenty_rapid_changes_end_in_one_completed_run(make_app):
+    fake = FakeSolver(run_time=0.4, blocks=20)
+    app = make_app(fake)
+    c = app.controls
+    rng = np.random.default_rng(1)
+    # gaps around the debounce (0.15 s): some changes start a run that the next one cancels
+    for k in range(20):
+        c.speed.value = 11.0 + k
+        assert app.input_changed()
+        time.sleep(float(rng.uniform(0.0, 0.3)))
+    assert app.worker.wait_idle(15)
+    statuses = [r.status for r in app.worker.runs]
+    assert statuses.count("complete") == 1 and statuses[-1] == "complete", statuses
+    assert statuses.count("cancelled") >= 1, statuses  # restarts really happened
+    assert fake.calls[-1].track.elements[2].V == 30.0 / 3.6
+    assert app.solution is fake.returned[-1] and app.solution.complete
+    # cancelled runs returned partial rows, as the contract says
+    partial = [s for s in fake.returned if s.meta["status"] == "cancelled"]
+    assert partial and all(len(s) < 600 for s in partial)
+    assert set(fake.threads) == {"railviz-solver"}
+    assert app.errors == [] and app.worker.errors == []
+
+
+@pytest.mark.parametrize(("field", "value", "says"), [
+    ("radius", -100.0, "Curve radius [m]: -100 refused"),
+    ("radius", 30.0, "|x| >= 50"),
+    ("cant", 300.0, "Cant [mm]"),
+    ("cant", -5.0, "Cant [mm]: -5 refused"),
+    ("mu", 5.0, "Friction coefficient mu"),
+])
+def test_ui_bad_values_are_refused_and_the_last_good_run_stays(make_app, field, value, says):
+    fake = FakeSolver(run_time=0.05)
+    app = make_app(fake)
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    good, n_calls, figures = app.solution, len(fake.calls), app.controls.key_figures.content
+    getattr(app.controls, field).value = value
+    assert app.input_changed() is False
+    time.sleep(0.3)  # longer than the debounce: nothing may start
+    assert len(fake.calls) == n_calls
+    assert says in app.messages[-1] and "Refused" in app.controls.status.content
+    assert app.solution is good and app.controls.key_figures.content == figures
+
+
+def test_ui_text_in_a_number_is_refused_by_the_conversion(make_app):
+    # the page's number inputs drop letters before sending (see the browser test); the
+    # conversion refuses text anyway, naming the input
+    app = make_app()
+    values = {**app.controls.values().__dict__, "radius": "abc"}
+    with pytest.raises(RailvizError, match=r"Curve radius \[m\]: 'abc' is not a number"):
+        build_scenario(UIValues(**values))
+
+
+def test_ui_solver_failure_is_shown_and_keeps_the_last_good_run(make_app):
+    fake = FakeSolver(run_time=0.05)
+
+    def flaky(scenario, **kw):
+        if scenario.track.elements[2].V > 50 / 3.6:
+            raise RailvizError("the quasi-static solver is not available yet in this build")
+        return fake(scenario, **kw)
+
+    app = make_app(flaky)
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    good = app.solution
+    app.controls.speed.value = 80.0
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    assert "Run failed: the quasi-static solver is not available" in app.messages[-1]
+    assert "Run failed" in app.controls.status.content
+    assert app.solution is good
+    assert app.errors == [] and app.worker.errors == []
+
+
+def test_ui_save_writes_rrd_and_parquet_of_the_shown_run(make_app):
+    app = make_app(FakeSolver(run_time=0.05))
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    paths = app.save()
+    assert [p.name for p in paths] == ["run.parquet", "run.rrd"]
+    assert all(p.is_file() and p.stat().st_size > 0 for p in paths)
+    assert paths[0].parent.parent == app.export_dir
+    back = read_parquet(paths[0])
+    np.testing.assert_array_equal(back["wheel1l.q"], app.solution["wheel1l.q"])
+    assert str(paths[1].resolve()) in app.controls.files.content
+
+
+def test_ui_open_in_rerun_serves_on_loopback(make_app):
+    app = make_app(FakeSolver(run_time=0.05))
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    link = app.open_in_rerun()
+    assert link.startswith("http://127.0.0.1:") and "127.0.0.1" in app._rerun["uri"]
+    assert link in app.controls.files.content
+    with urllib.request.urlopen(link.split("?")[0], timeout=10) as r:
+        assert r.status == 200
+
+
+@pytest.mark.parametrize("name", ["stationary_rig", "long_route_20km"])
+def test_ui_other_scenarios_run_with_their_own_track_or_rig(make_app, name):
+    fake = FakeSolver(run_time=0.05)
+    app = make_app(fake)
+    app.controls.scenario.value = name
+    app._load_scenario_into_inputs(app.scenarios[name])
+    assert app.controls.radius.disabled and app.controls.track_note.visible
+    app.controls.lv[1].value = -0.5
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    sc = fake.calls[-1]
+    assert sc.source == app.scenarios[name]
+    assert sc.lv_offset[1] == math.radians(-0.5)
+    if name == "stationary_rig":
+        assert sc.is_rig and sc.track is None
+    else:  # the file's route, untouched by the curve inputs
+        assert len(sc.track.elements) > 5 and sc.track.length > 19000.0
+    assert app.solution is fake.returned[-1]
+    assert app.errors == [] and app.worker.errors == []
+
+
+def test_ui_sample_scenarios_are_the_loadable_files():
+    found = sample_scenarios()
+    assert found["single_curve_r160"] == str(DEFAULT_SCENARIO)
+    assert all(p.endswith(".toml") for p in found.values())
+
+
+def test_ui_serve_command_prints_url_and_stops(capsys, tmp_path, threads_before):
+    from railviz.cmd_serve import run
+
+    stop = threading.Event()
+    args = argparse.Namespace(scenario=None, host="127.0.0.1", port=0, light=True, out=tmp_path)
+    th = threading.Thread(target=run, args=(args, stop))
+    th.start()
+    try:
+        url, out = None, ""
+        for _ in range(200):
+            out += capsys.readouterr().out
+            m = re.search(r"railviz web app: (\S+)", out)
+            if m:
+                url = m.group(1)
+                break
+            time.sleep(0.05)
+        assert url and url.startswith("http://127.0.0.1:")
+        with urllib.request.urlopen(url, timeout=10) as r:
+            assert r.status == 200
+    finally:
+        stop.set()
+        th.join(15)
+    assert not th.is_alive()
+
+
+def test_ui_rails_are_drawn_with_cant():
+    from railviz.scene import rail_lines
+    from solver.track import single_curve
+
+    track = single_curve(160.0, 0.105, 10.0, 50.0, 100.0, gauge=1.067, contact_distance=1.12)
+    rails, sleepers = rail_lines(track, step=1.0)
+    n = rails.shape[0] // 2
+    left, right = rails[:n, 0, :], rails[n:, 0, :]  # segment start points, same s for both rails
+    s = np.linspace(0.0, track.length, n + 1)[:-1]
+    mid = np.argmin(np.abs(s - 200.0))  # middle of the circular curve
+    # outer (right) rail of a left-hand curve is higher by the cant C = G_c sin(phi_t) (definition)
+    assert right[mid, 2] - left[mid, 2] == pytest.approx(0.105, abs=1e-12)
+    # and they are G_c apart
+    assert np.linalg.norm(right[mid] - left[mid]) == pytest.approx(1.12, abs=1e-12)
+    # on the first tangent both rails lie at rail level
+    assert left[10, 2] == pytest.approx(0.0, abs=1e-15) and right[10, 2] == pytest.approx(0.0, abs=1e-15)
+    assert sleepers.shape[1:] == (2, 3)
+
+
+def test_ui_plots_fill_while_the_run_is_going_and_replay_moves_the_vehicle(make_app):
+    fake = FakeSolver(run_time=1.0, blocks=20)
+    app = make_app(fake, ui_interval=0.1)
+    app.controls.follow.value = False
+    shown: list[int] = []
+    show = app.plots.show
+    app.plots.show = lambda sol: (shown.append(len(sol) if sol is not None else 0), show(sol))
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    assert len(shown) >= 3 and shown[-1] == 600  # several partial refills, then the whole run
+    assert any(0 < n < 600 for n in shown)
+    assert shown[:-1] == sorted(shown[:-1])  # the partial plots grow
+    # replay: scrub to the start, play; the vehicle is moved back to the end of the run
+    sol = app.solution
+    app.controls.scrub.value = 0.0
+    app.show_position(0.0)
+    np.testing.assert_array_equal(app.scene.last_pose["carbody"][0],
+                                  [sol[f"carbody.pos_{a}"][0] for a in "xyz"])
+    app.replay_seconds = 0.5
+    app.toggle_play()
+    end = time.monotonic() + 5
+    while app._play.is_set() and time.monotonic() < end:
+        time.sleep(0.05)
+    assert not app._play.is_set() and app.controls.scrub.value == app.controls.scrub.max
+    np.testing.assert_array_equal(app.scene.last_pose["carbody"][0],
+                                  [sol[f"carbody.pos_{a}"][-1] for a in "xyz"])
+
+
+def test_ui_stop_cancels_the_run_and_keeps_the_last_complete_one(make_app):
+    fake = FakeSolver(run_time=0.05)
+    app = make_app(fake)
+    app.run_now()
+    assert app.worker.wait_idle(10)
+    good = app.solution
+    fake.run_time = 5.0
+    app.controls.speed.value = 30.0
+    app.run_now()
+    time.sleep(0.5)
+    assert app.worker.busy
+    app.stop_run()
+    assert app.worker.wait_idle(3)  # the solver saw the cancel flag between blocks
+    assert app.worker.runs[-1].status == "cancelled"
+    assert fake.returned[-1].meta["status"] == "cancelled" and 0 < len(fake.returned[-1]) < 600
+    assert app.solution is good
+    assert "Run stopped" in app.controls.status.content

@@ -1,0 +1,217 @@
+"""Browser tests of the web app: Debian Chromium driven by Playwright (no ``playwright install``).
+
+One browser and one page are shared by the tests of this module (the GUI takes ~3 s to come up);
+the app runs in-process with the fake solver so the server side can check what the solver
+received. Set ``RAILVIZ_SCREENSHOT=path.png`` to keep the screenshot of the first test.
+
+Needs ``/usr/bin/chromium`` (``apt-get install -y chromium``) and the ``playwright`` package;
+without them the tests are skipped with that reason, unless ``RAILVIZ_REQUIRE_BROWSER=1``, which
+turns the skip into a failure (CI sets it).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import pytest
+from fake_solver import FakeSolver
+
+from railviz.app import RailvizApp
+
+CHROMIUM = "/usr/bin/chromium"
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+pytestmark = pytest.mark.browser
+
+
+def _need_browser() -> None:
+    missing = []
+    if not Path(CHROMIUM).is_file():
+        missing.append(f"{CHROMIUM} (apt-get install -y chromium)")
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        missing.append("the playwright package")
+    if missing:
+        msg = "browser tests need " + " and ".join(missing)
+        if os.environ.get("RAILVIZ_REQUIRE_BROWSER") == "1":
+            pytest.fail(msg)
+        pytest.skip(msg)
+
+
+def _wait(cond, timeout: float = 10.0, what: object = "condition") -> None:
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if cond():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what() if callable(what) else what}")
+
+
+@pytest.fixture(scope="module")
+def env(tmp_path_factory):
+    """(app, fake, page): one app, one browser, one page for the module."""
+    _need_browser()
+    from playwright.sync_api import sync_playwright
+
+    before = set(threading.enumerate())
+    fake = FakeSolver(run_time=0.4, blocks=16)
+    app = RailvizApp(fake, port=0, light=True, export_dir=tmp_path_factory.mktemp("exports"),
+                     debounce=0.25)
+    assert app.worker.wait_idle(10)
+    profile = tempfile.mkdtemp(prefix="railviz-chromium-")
+    pw = sync_playwright().start()
+    ctx = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True,
+                                                args=ARGS, viewport={"width": 1280, "height": 900})
+    page = ctx.new_page()
+    page_errors: list[str] = []
+    page.on("pageerror", lambda e: page_errors.append(str(e)))
+    page.goto(app.url)
+    page.get_by_label("Curve radius [m]").wait_for(timeout=30000)
+    _wait(lambda: "max Y/Q" in page.locator("body").inner_text(), 15, "the first run on the page")
+    try:
+        yield app, fake, page
+    finally:
+        ctx.close()
+        pw.stop()
+        shutil.rmtree(profile, ignore_errors=True)
+        app.stop()
+        time.sleep(0.2)
+    left = [t.name for t in set(threading.enumerate()) - before if t.is_alive()]
+    assert left == [], f"threads left behind: {left}"
+    assert app.errors == [] and app.worker.errors == []
+    assert page_errors == []
+
+
+def _type(locator, text: str, handle, expected: float) -> None:
+    """Type into an input and wait until the server has the value."""
+    locator.fill(text)
+    _wait(lambda: handle.value == expected, 5.0, lambda: f"{text!r} on the server (has {handle.value!r})")
+
+
+def _slider_row(page, label: str):
+    return page.locator("div.mantine-Flex-root").filter(has=page.locator("label", has_text=label)).last
+
+
+def _key_figures_text(page) -> str:
+    body = page.locator("body").inner_text()
+    return body[body.index("max Y/Q"):body.index("solved in")]
+
+
+def _plot_pixels(page) -> list[bytes]:
+    return [page.locator(".uplot canvas").nth(k).screenshot() for k in range(2)]
+
+
+def test_ui_browser_page_inputs_reach_solver_and_update_plots_and_save(env, tmp_path):
+    app, fake, page = env
+    page.get_by_label("Run on change").uncheck()
+    _wait(lambda: app.controls.auto_run.value is False, what="Run on change off")
+    figures_before, pixels_before = _key_figures_text(page), _plot_pixels(page)
+    n_calls = len(fake.calls)
+
+    c = app.controls
+    # one input at a time: viser's client sends GUI updates through ONE sender throttled to
+    # 50 ms that keeps only the latest message, so two inputs changed within 50 ms lose the first
+    _type(page.get_by_label("Curve radius [m]"), "250", c.radius, 250.0)
+    _type(page.get_by_label("Cant [mm]"), "80", c.cant, 80.0)
+    _type(_slider_row(page, "Speed [km/h]").locator("input.mantine-NumberInput-input"), "40", c.speed, 40.0)
+    _type(_slider_row(page, "LV1 offset [deg]").locator("input.mantine-NumberInput-input"), "1.2",
+          c.lv[0], 1.2)
+    time.sleep(0.4)  # longer than the debounce: with Run on change off nothing may start
+    assert len(fake.calls) == n_calls
+    page.get_by_role("button", name="Run", exact=True).click()
+    _wait(lambda: len(fake.calls) == n_calls + 1 and not app.worker.busy, what="the run")
+
+    assert len(fake.calls) == n_calls + 1  # exactly one run, with exactly these values in SI
+    v = fake.last_values()
+    assert v["kappa"] == 1.0 / 250.0  # [1/m]
+    assert v["cant"] == 0.08  # [m]
+    assert v["speed"] == 40.0 / 3.6  # [m/s]
+    assert v["lv_offset"] == (math.radians(1.2), 0.0, 0.0, 0.0)  # [rad]
+
+    _wait(lambda: _key_figures_text(page) != figures_before, what="new key figures in the page")
+    _wait(lambda: all(a != b for a, b in zip(_plot_pixels(page), pixels_before, strict=True)),
+          what="redrawn plots in the page")
+
+    page.get_by_role("button", name="Save .rrd + Parquet").click()
+    _wait(lambda: "run.rrd" in page.locator("body").inner_text(), what="saved paths in the page")
+    saved = sorted(p.name for p in app.export_dir.rglob("run.*"))
+    assert saved == ["run.parquet", "run.rrd"]
+
+    shot = Path(os.environ.get("RAILVIZ_SCREENSHOT", tmp_path / "railviz.png"))
+    page.set_viewport_size({"width": 1400, "height": 2300})  # the whole panel
+    time.sleep(0.5)
+    page.screenshot(path=str(shot))
+    page.set_viewport_size({"width": 1280, "height": 900})
+    assert shot.stat().st_size > 50_000
+    page.get_by_label("Run on change").check()
+    _wait(lambda: app.controls.auto_run.value is True, what="Run on change on")
+
+
+def test_ui_browser_bad_values_are_refused_visibly(env):
+    app, fake, page = env
+    radius, cant = page.get_by_label("Curve radius [m]"), page.get_by_label("Cant [mm]")
+    c = app.controls
+
+    def unchanged(good, figures, n_calls):
+        time.sleep(0.4)  # longer than the debounce
+        assert len(fake.calls) == n_calls
+        assert app.solution is good and _key_figures_text(page) == figures
+
+    good, figures, n_calls = app.solution, _key_figures_text(page), len(fake.calls)
+    radius.fill("-100")
+    page.get_by_text("Curve radius [m]: -100 refused").wait_for(timeout=5000)
+    unchanged(good, figures, n_calls)
+    # text: the number input drops the letters, so nothing reaches the server
+    radius.fill("abc")
+    time.sleep(0.3)
+    assert radius.input_value() == "" and c.radius.value == -100.0
+    unchanged(good, figures, n_calls)
+
+    _type(radius, "300", c.radius, 300.0)  # good again: Run on change starts a run
+    _wait(lambda: len(fake.calls) > n_calls and not app.worker.busy, what="the run after fixing")
+    _wait(lambda: _key_figures_text(page) != figures, what="its key figures")
+    good, figures, n_calls = app.solution, _key_figures_text(page), len(fake.calls)
+    cant.fill("300")
+    page.get_by_text("Cant [mm]: <web app>: track.elements[2].cant").wait_for(timeout=5000)
+    assert "Refused" in page.locator("body").inner_text()
+    unchanged(good, figures, n_calls)
+    _type(cant, "80", c.cant, 80.0)
+    _wait(lambda: len(fake.calls) > n_calls and not app.worker.busy, what="the run after fixing")
+
+
+def test_ui_browser_twenty_slider_steps_end_in_one_completed_run(env):
+    app, fake, page = env
+    assert app.worker.wait_idle(10)
+    runs_before = len(app.worker.runs)
+    start = app.controls.speed.value
+    arrivals: list[float] = []
+    app.controls.speed.on_update(lambda e: arrivals.append(app.controls.speed.value))
+    slider = _slider_row(page, "Speed [km/h]").get_by_role("slider")
+    slider.focus()
+    # viser's client coalesces GUI updates (one 50 ms throttled sender; while keys are being
+    # pressed it often sends only the first and the last value), so the server may see a long
+    # quiet gap after the first step and start a run: slow fake runs (5 s) make sure such a run
+    # is still going when the next value arrives and must be cancelled by it
+    fake.run_time = 5.0
+    try:
+        for _ in range(20):
+            page.keyboard.press("ArrowRight")
+        _wait(lambda: app.controls.speed.value == start + 20, what="the final slider value")
+    finally:
+        fake.run_time = 0.4  # the final run starts after the debounce and is quick
+    assert app.worker.wait_idle(15)
+    runs = app.worker.runs[runs_before:]
+    assert [r.status for r in runs].count("complete") == 1 and runs[-1].status == "complete"
+    assert all(r.status == "cancelled" for r in runs[:-1])
+    assert runs[-1].scenario.track.elements[2].V == (start + 20) / 3.6
+    assert app.solution is fake.returned[-1]
+    assert arrivals[-1] == start + 20 and len(arrivals) >= 2
+    assert app.errors == [] and app.worker.errors == []
