@@ -15,6 +15,7 @@ from collections.abc import Sequence
 
 COMMANDS: list[str] = [
     "railviz.cmd_track",
+    "railviz.cmd_steady",
     "railviz.cmd_contact",
     "railviz.cmd_airspring",
     "railviz.cmd_run",

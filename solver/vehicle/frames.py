@@ -1,0 +1,85 @@
+"""Trajectory frames of the seven bodies (DESIGN §3, §6).
+
+Each body has a frame on the track centre line at rail level at its arc position
+s_i = s_c + x_i, x forward, y left, z up, rotated by heading psi_t and cant: R = Rz(psi_t)
+Rx(-phi_t) (same convention as :meth:`solver.track.Track.frame`).
+
+Symbols
+-------
+=======  ====================================================  =====
+symbol   meaning                                               unit
+=======  ====================================================  =====
+s_c      arc position of the carbody centre                    m
+x_i      arc offset of body i from the carbody                 m
+kappa    curvature (+ left)                                    1/m
+phi_t    cant angle, signed like kappa                         rad
+O, R     frame origin (global) and rotation (columns = axes)   m, -
+=======  ====================================================  =====
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = ["BodyFrames", "circular_frames", "track_frames"]
+
+
+@dataclass(frozen=True)
+class BodyFrames:
+    """Frames of the bodies at one instant: O (7, 3) [m], A (7, 3, 3), kappa (7,) [1/m],
+    phi_t (7,) [rad], V [m/s], s (7,) [m]."""
+
+    O: np.ndarray
+    A: np.ndarray
+    kappa: np.ndarray
+    phi_t: np.ndarray
+    V: float
+    s: np.ndarray
+
+
+def _rotation(psi: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    cp, sp = np.cos(psi), np.sin(psi)
+    cf, sf = np.cos(phi), np.sin(phi)
+    R = np.zeros(psi.shape + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = cp, -sp * cf, -sp * sf
+    R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = sp, cp * cf, cp * sf
+    R[..., 2, 1], R[..., 2, 2] = -sf, cf
+    return R
+
+
+def circular_frames(x_off: np.ndarray, kappa: float, phi_t: float, V: float) -> BodyFrames:
+    """Frames on a circular curve of curvature kappa [1/m] (0: straight) with constant cant
+    angle phi_t [rad] at speed V [m/s]; body i at arc x_off[i] [m] from the carbody."""
+    x = np.asarray(x_off, dtype=float)
+    psi = kappa * x
+    O = np.zeros((x.size, 3))
+    if kappa == 0.0:
+        O[:, 0] = x
+    else:
+        O[:, 0] = np.sin(psi) / kappa
+        O[:, 1] = (1.0 - np.cos(psi)) / kappa
+    return BodyFrames(
+        O=O, A=_rotation(psi, np.full_like(x, phi_t)), kappa=np.full_like(x, kappa),
+        phi_t=np.full_like(x, phi_t), V=float(V), s=x.copy(),
+    )
+
+
+def track_frames(track: Any, s_c: float, x_off: np.ndarray, V: float | None = None) -> BodyFrames:
+    """Frames of the bodies on a :class:`solver.track.Track` with the carbody at s_c [m].
+
+    Positions beyond the ends of the track continue straight along the end tangents. V [m/s]
+    defaults to the track speed at s_c.
+    """
+    s_raw = s_c + np.asarray(x_off, dtype=float)
+    s = np.clip(s_raw, 0.0, track.length)
+    O, A = track.frame(s)
+    O = O + A[:, :, 0] * (s_raw - s)[:, None]
+    V_ = float(track.speed(s_c)) if V is None else float(V)
+    return BodyFrames(
+        O=np.ascontiguousarray(O, dtype=float), A=np.ascontiguousarray(A, dtype=float),
+        kappa=np.asarray(track.curvature(s), dtype=float),
+        phi_t=np.asarray(track.cant_angle(s), dtype=float), V=V_, s=s_raw,
+    )

@@ -1,0 +1,516 @@
+"""Quasi-static residual Q(q, q_dot, F_AS, s) = 0 of the vehicle, compiled (DESIGN §6).
+
+Seven bodies, each with its own trajectory frame at its arc position s_i (carbody s_c, bogies
+s_c +- a, wheelsets at the bogie centre +- b), and coordinates relative to that frame:
+
+=========  =============================================  =========================
+body       index                                          unknowns (in q)
+=========  =============================================  =========================
+carbody    0                                              y, z, roll, pitch, yaw
+bogie 1,2  1, 2 (front, rear)                             y, z, roll, pitch, yaw
+wheelset   3..6 (axles 1..4 from the front)               y, z, roll, yaw, dw
+=========  =============================================  =========================
+
+35 unknowns; q[5 k + i] for body k. dw is the wheelset spin perturbation: the wheelset spins at
+Omega = V / r0 + dw. Equations, in the same order: per body the lateral and vertical force, and
+the roll, pitch and yaw moments about the CoG, all resolved in the body's trajectory frame; for
+a wheelset the lateral and vertical force, roll and yaw moment and the axle torque.
+Longitudinal positions follow s: there are no x equations, the net longitudinal forces (curving
+resistance) are taken by the prescribed motion.
+
+Forces
+------
+* Frame inertia and gravity at each CoG, in the canted track frame (Track module docstring):
+  F = m (0, g sin phi_t - V^2 kappa cos phi_t, -g cos phi_t - V^2 kappa sin phi_t).
+* Wheelset gyroscopic moment of the spin I_yy Omega: M_x = I_yy Omega (V kappa + yaw_dot),
+  M_z = -I_yy Omega roll_dot.
+* Suspension elements between body A (upper) and body B (lower) from the global positions of
+  their attachment points P_A, P_B (exact rotations, so relative yaw ~ a/R and versines come out
+  by themselves). The deflection d = A_A^T (P_B - P_A) in A's body axes gives the force on A,
+  f_A = k d + c d_dot + F_0 (+ F_AS + k_AS d_z for an air spring), and -f_A on B, both applied
+  at P_A. Forces are carried between neighbouring trajectory frames component by component
+  (small relative frame rotation, as in the paper's trajectory coordinates), so internal forces
+  cancel exactly in the sums over all bodies.
+* Wheel-rail contact per wheel and patch from the compiled table kernel of solver.contact:
+  normal force N along n = (0, -+sin gamma, cos gamma) (left/right), creep forces along x and
+  t = (0, cos gamma, +-sin gamma) from the creepages of solver.contact.creepages (Garg and
+  Dukkipati form) and a saturation law, spin moment about n. Below V_MIN the creepages are
+  those of rolling at V_MIN (a standing vehicle keeps its creep stiffness).
+
+Symbols
+-------
+===========  ====================================================  ========
+symbol       meaning                                               unit
+===========  ====================================================  ========
+q, q_dot     unknowns and their rates                              m, rad, rad/s
+V            speed                                                 m/s
+kappa        curvature at the body's frame (+ left)                1/m
+phi_t        cant angle at the body's frame (signed like kappa)    rad
+F_AS, k_AS   air-spring vertical force and its stiffness           N, N/m
+d_A          air-spring deflection (+ compression)                 m
+xi, eta      longitudinal and lateral creepage                     -
+phi_sp       spin creepage                                         1/m
+Q, Y         wheel load and lateral force in the wheelset's frame  N
+h_v          vehicle step; q_dot = 2 (q - q_n) / h_v - q_dot_n     s
+===========  ====================================================  ========
+
+q_dot is formed inside the kernel as q_dot = 2 inv_h (q - q_n) - qd_n: with inv_h = 1 / h_v this
+is the paper's eq. (12), q_dot_{n+1} = 2 (q_{n+1} - q_n) / h_v - q_dot_n; the callers pass
+inv_h = (1 + alpha) / (2 h_v) and alpha qd_n for the weighted form (alpha = 0: backward
+differences), and inv_h = 0, qd_n = 0 for a steady state. The Jacobian is the central
+difference of the compiled residual (35 x 2 residual calls, ~0.2 ms); ``newton_kernel`` is the
+compiled modified Newton used when marching (Jacobian and LU reused across steps).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..constants import g
+from ..contact import OUT_FIELDS, contact_kernel, creep_force_kernel, creepages, kalker_linear
+
+__all__ = [
+    "EQUATIONS",
+    "NB",
+    "NDIAG",
+    "NQ",
+    "UNKNOWNS",
+    "jacobian_kernel",
+    "newton_kernel",
+    "residual_kernel",
+]
+
+NB = 7
+NQ = 35
+C_BEARING = 1.0  # [N m s/rad] tiny bearing drag on the spin perturbation: keeps the axle-torque
+#                  equation regular when a wheel lifts (negligible against creep torques)
+V_MIN = 0.5  # [m/s] creepages are normalised by max(V, V_MIN) so a standing vehicle is regular
+
+_BODY = ("carbody", "bogie1", "bogie2", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
+UNKNOWNS: tuple[str, ...] = tuple(
+    f"{b}.{k}"
+    for i, b in enumerate(_BODY)
+    for k in (("y", "z", "roll", "pitch", "yaw") if i < 3 else ("y", "z", "roll", "yaw", "dw"))
+)
+EQUATIONS: tuple[str, ...] = tuple(
+    f"{b} {k}"
+    for i, b in enumerate(_BODY)
+    for k in (
+        ("F_y", "F_z", "M_x", "M_y", "M_z") if i < 3 else ("F_y", "F_z", "M_x", "M_z", "axle torque")
+    )
+)
+
+# diagnostics layout: per wheelset j, side s: base = DW * (2 j + s)
+D_Q, D_Y, D_NP, D_FX, D_N0, D_N1, D_XI, D_ETA, D_GMAX, D_FT = range(10)
+DW = 10
+D_SPRING = 80  # d_A[4], f_AS[4]
+NDIAG = 88
+
+CREEP_KALKER_LINEAR = -1  # unsaturated; codes >= 0 are those of solver.contact.CREEP_LAWS
+NF = len(OUT_FIELDS)
+F_ACTIVE, F_DELTA, F_N, F_GAMMA, F_R, F_YC, F_A, F_B, F_C11, F_C22, F_C23, F_C33 = range(12)
+
+
+@njit(cache=True)
+def _rot_into(roll, pitch, yaw, R):
+    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
+    cr, sr = math.cos(roll), math.sin(roll)
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    R[0, 0] = cy * cp
+    R[0, 1] = cy * sp * sr - sy * cr
+    R[0, 2] = cy * sp * cr + sy * sr
+    R[1, 0] = sy * cp
+    R[1, 1] = sy * sp * sr + cy * cr
+    R[1, 2] = sy * sp * cr - cy * sr
+    R[2, 0] = -sp
+    R[2, 1] = cp * sr
+    R[2, 2] = cp * cr
+
+
+@njit(cache=True)
+def _dofs(q, qd, k):
+    """(y, z, roll, pitch, yaw) and their rates of body k (wheelsets: pitch 0)."""
+    i = 5 * k
+    if k < 3:
+        return (q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4],
+                qd[i], qd[i + 1], qd[i + 2], qd[i + 3], qd[i + 4])
+    return (q[i], q[i + 1], q[i + 2], 0.0, q[i + 3],
+            qd[i], qd[i + 1], qd[i + 2], 0.0, qd[i + 3])
+
+
+@njit(cache=True)
+def residual_kernel(
+    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
+    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, R, diag,
+):
+    """Fill R (35) with the quasi-static residual [N, N m] and diag (NDIAG) with wheel forces.
+
+    q, q_n, qd_n : unknowns now, at the previous step, and their previous rates.
+    O (7, 3), A (7, 3, 3) : trajectory frame origin [m] and rotation of each body.
+    kappa, phi_t (7) : curvature [1/m] and cant angle [rad] at each body's frame.
+    V : speed [m/s]. body (7, 5): m, I_xx, I_yy, I_zz, h. el_i (n, 4): kind, A, B, spring.
+    el_f (n, 16): u_A(3), u_B(3), k(3), c(3), F_0(3), gap. arb (m, 3): A, B, k_r.
+    F_AS, k_AS (4): air-spring force [N] and stiffness [N/m]. ctab: contact arrays
+    (solver.contact.ContactArrays); r0 nominal rolling radius [m]; creep_law code; mu [-];
+    G shear modulus [Pa].
+    """
+    qd = 2.0 * inv_h * (q - q_n) - qd_n
+    for j in range(4):
+        qd[15 + 5 * j + 4] = 0.0
+    F = np.zeros((NB, 3))
+    M = np.zeros((NB, 3))
+    axle = np.zeros(4)
+    diag[:] = 0.0
+    Arel = np.empty((NB, 3, 3))
+    Ab = np.empty((NB, 3, 3))  # body axes in global: A Arel
+    Rg = np.empty((NB, 3))  # CoG, global
+    W = np.empty((NB, 5))  # y_dot, z_dot, roll_dot, pitch_dot, yaw_dot
+    for k in range(NB):
+        y, z, ro, pi, ya, yd, zd, rod, pid, yad = _dofs(q, qd, k)
+        W[k, 0], W[k, 1], W[k, 2], W[k, 3], W[k, 4] = yd, zd, rod, pid, yad
+        _rot_into(ro, pi, ya, Arel[k])
+        hz = body[k, 4] + z
+        for a in range(3):
+            Rg[k, a] = O[k, a] + A[k, a, 1] * y + A[k, a, 2] * hz
+            for b in range(3):
+                Ab[k, a, b] = A[k, a, 0] * Arel[k, 0, b] + A[k, a, 1] * Arel[k, 1, b] + A[
+                    k, a, 2] * Arel[k, 2, b]
+        m = body[k, 0]
+        ck, sk = math.cos(phi_t[k]), math.sin(phi_t[k])
+        ac = V * V * kappa[k]
+        F[k, 1] += m * (g * sk - ac * ck)
+        F[k, 2] += m * (-g * ck - ac * sk)
+    # suspension elements
+    for e in range(el_i.shape[0]):
+        kind, ka, kb, sidx = el_i[e, 0], el_i[e, 1], el_i[e, 2], el_i[e, 3]
+        uA0, uA1, uA2 = el_f[e, 0], el_f[e, 1], el_f[e, 2]
+        uB0, uB1, uB2 = el_f[e, 3], el_f[e, 4], el_f[e, 5]
+        # global attachment points
+        PA0 = Rg[ka, 0] + Ab[ka, 0, 0] * uA0 + Ab[ka, 0, 1] * uA1 + Ab[ka, 0, 2] * uA2
+        PA1 = Rg[ka, 1] + Ab[ka, 1, 0] * uA0 + Ab[ka, 1, 1] * uA1 + Ab[ka, 1, 2] * uA2
+        PA2 = Rg[ka, 2] + Ab[ka, 2, 0] * uA0 + Ab[ka, 2, 1] * uA1 + Ab[ka, 2, 2] * uA2
+        PB0 = Rg[kb, 0] + Ab[kb, 0, 0] * uB0 + Ab[kb, 0, 1] * uB1 + Ab[kb, 0, 2] * uB2
+        PB1 = Rg[kb, 1] + Ab[kb, 1, 0] * uB0 + Ab[kb, 1, 1] * uB1 + Ab[kb, 1, 2] * uB2
+        PB2 = Rg[kb, 2] + Ab[kb, 2, 0] * uB0 + Ab[kb, 2, 1] * uB1 + Ab[kb, 2, 2] * uB2
+        g0, g1, g2 = PB0 - PA0, PB1 - PA1, PB2 - PA2
+        d0 = Ab[ka, 0, 0] * g0 + Ab[ka, 1, 0] * g1 + Ab[ka, 2, 0] * g2
+        d1 = Ab[ka, 0, 1] * g0 + Ab[ka, 1, 1] * g1 + Ab[ka, 2, 1] * g2
+        d2 = Ab[ka, 0, 2] * g0 + Ab[ka, 1, 2] * g1 + Ab[ka, 2, 2] * g2
+        # arms in the frames (small-rotation velocities of the points)
+        aA0 = Arel[ka, 0, 0] * uA0 + Arel[ka, 0, 1] * uA1 + Arel[ka, 0, 2] * uA2
+        aA1 = Arel[ka, 1, 0] * uA0 + Arel[ka, 1, 1] * uA1 + Arel[ka, 1, 2] * uA2
+        aA2 = Arel[ka, 2, 0] * uA0 + Arel[ka, 2, 1] * uA1 + Arel[ka, 2, 2] * uA2
+        aB0 = Arel[kb, 0, 0] * uB0 + Arel[kb, 0, 1] * uB1 + Arel[kb, 0, 2] * uB2
+        aB1 = Arel[kb, 1, 0] * uB0 + Arel[kb, 1, 1] * uB1 + Arel[kb, 1, 2] * uB2
+        aB2 = Arel[kb, 2, 0] * uB0 + Arel[kb, 2, 1] * uB1 + Arel[kb, 2, 2] * uB2
+        wx, wy, wz = W[ka, 2], W[ka, 3], W[ka, 4]
+        vA0 = wy * aA2 - wz * aA1
+        vA1 = W[ka, 0] + wz * aA0 - wx * aA2
+        vA2 = W[ka, 1] + wx * aA1 - wy * aA0
+        wx, wy, wz = W[kb, 2], W[kb, 3], W[kb, 4]
+        v0 = wy * aB2 - wz * aB1 - vA0
+        v1 = W[kb, 0] + wz * aB0 - wx * aB2 - vA1
+        v2 = W[kb, 1] + wx * aB1 - wy * aB0 - vA2
+        dd0 = Arel[ka, 0, 0] * v0 + Arel[ka, 1, 0] * v1 + Arel[ka, 2, 0] * v2
+        dd1 = Arel[ka, 0, 1] * v0 + Arel[ka, 1, 1] * v1 + Arel[ka, 2, 1] * v2
+        dd2 = Arel[ka, 0, 2] * v0 + Arel[ka, 1, 2] * v1 + Arel[ka, 2, 2] * v2
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        if kind == 0:
+            f0 = el_f[e, 6] * d0 + el_f[e, 9] * dd0 + el_f[e, 12]
+            f1 = el_f[e, 7] * d1 + el_f[e, 10] * dd1 + el_f[e, 13]
+            f2 = el_f[e, 8] * d2 + el_f[e, 11] * dd2 + el_f[e, 14]
+            if sidx >= 0:
+                f2 += F_AS[sidx] + k_AS[sidx] * d2
+                diag[D_SPRING + sidx] = d2
+                diag[D_SPRING + 4 + sidx] = F_AS[sidx] + k_AS[sidx] * d2 + el_f[e, 11] * dd2
+        else:  # lateral bump stop with clearance
+            gap = el_f[e, 15]
+            if d1 > gap:
+                f1 = el_f[e, 7] * (d1 - gap)
+            elif d1 < -gap:
+                f1 = el_f[e, 7] * (d1 + gap)
+        # force on A in A's frame
+        fA0 = Arel[ka, 0, 0] * f0 + Arel[ka, 0, 1] * f1 + Arel[ka, 0, 2] * f2
+        fA1 = Arel[ka, 1, 0] * f0 + Arel[ka, 1, 1] * f1 + Arel[ka, 1, 2] * f2
+        fA2 = Arel[ka, 2, 0] * f0 + Arel[ka, 2, 1] * f1 + Arel[ka, 2, 2] * f2
+        F[ka, 0] += fA0
+        F[ka, 1] += fA1
+        F[ka, 2] += fA2
+        M[ka, 0] += aA1 * fA2 - aA2 * fA1
+        M[ka, 1] += aA2 * fA0 - aA0 * fA2
+        M[ka, 2] += aA0 * fA1 - aA1 * fA0
+        # -f on B at P_A; arm from B's CoG in B's frame
+        e0, e1, e2 = PA0 - Rg[kb, 0], PA1 - Rg[kb, 1], PA2 - Rg[kb, 2]
+        r0_ = A[kb, 0, 0] * e0 + A[kb, 1, 0] * e1 + A[kb, 2, 0] * e2
+        r1_ = A[kb, 0, 1] * e0 + A[kb, 1, 1] * e1 + A[kb, 2, 1] * e2
+        r2_ = A[kb, 0, 2] * e0 + A[kb, 1, 2] * e1 + A[kb, 2, 2] * e2
+        F[kb, 0] -= fA0
+        F[kb, 1] -= fA1
+        F[kb, 2] -= fA2
+        M[kb, 0] -= r1_ * fA2 - r2_ * fA1
+        M[kb, 1] -= r2_ * fA0 - r0_ * fA2
+        M[kb, 2] -= r0_ * fA1 - r1_ * fA0
+    # anti-roll bars
+    for e in range(arb.shape[0]):
+        ka, kb = int(arb[e, 0]), int(arb[e, 1])
+        rel = (q[5 * kb + 2] - phi_t[kb]) - (q[5 * ka + 2] - phi_t[ka])
+        M[ka, 0] += arb[e, 2] * rel
+        M[kb, 0] -= arb[e, 2] * rel
+    # wheelsets: gyroscopic terms and contact
+    out = np.empty((2, 2, NF))
+    Vr = max(V, V_MIN)
+    for j in range(4):
+        k = 3 + j
+        i = 5 * k
+        y, z, ro, ya, dw = q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4]
+        yd, rod, yad = qd[i], qd[i + 2], qd[i + 3]
+        Om = V / r0 + dw
+        wz = V * kappa[k] + yad
+        Iy = body[k, 2]
+        M[k, 0] += Iy * Om * wz
+        M[k, 2] -= Iy * Om * rod
+        contact_kernel(ctab, y, z, ro, out)
+        for s in range(2):
+            bd = DW * (2 * j + s)
+            for p in range(2):
+                if out[s, p, F_ACTIVE] <= 0.0:
+                    continue
+                gam = out[s, p, F_GAMMA]
+                N = out[s, p, F_N]
+                r = out[s, p, F_R]
+                yc = out[s, p, F_YC]
+                sgam, cgam = math.sin(gam), math.cos(gam)
+                ny = -sgam if s == 0 else sgam
+                xi, eta, sp = creepages(s, Vr, kappa[k], r, r0, yc, gam, y, yd, ya, yad,
+                                        dw, rod)
+                a_, b_ = out[s, p, F_A], out[s, p, F_B]
+                c11, c22, c23, c33 = (out[s, p, F_C11], out[s, p, F_C22], out[s, p, F_C23],
+                                      out[s, p, F_C33])
+                if creep_law < 0:
+                    Fx, Ft, Msp = kalker_linear(a_, b_, c11, c22, c23, c33, xi, eta, sp, G)
+                else:
+                    Fx, Ft, Msp = creep_force_kernel(creep_law, N, a_, b_, c11, c22, c23, c33,
+                                                     xi, eta, sp, mu, G)
+                # n = (0, ny, cgam), t = (0, cgam, -ny), contact point pc = (-ya yc, yc, -r)
+                Fc0 = Fx
+                Fc1 = Ft * cgam + N * ny
+                Fc2 = -Ft * ny + N * cgam
+                p0, p1, p2 = -ya * yc, yc, -r
+                F[k, 0] += Fc0
+                F[k, 1] += Fc1
+                F[k, 2] += Fc2
+                M[k, 0] += p1 * Fc2 - p2 * Fc1
+                M[k, 1] += p2 * Fc0 - p0 * Fc2 + Msp * ny
+                M[k, 2] += p0 * Fc1 - p1 * Fc0 + Msp * cgam
+                axle[j] -= r * Fx
+                diag[bd + D_Q] += Fc2
+                diag[bd + D_Y] += Fc1
+                diag[bd + D_NP] += 1.0
+                diag[bd + D_FX] += Fx
+                diag[bd + D_N0 + p] = N
+                diag[bd + D_GMAX] = max(diag[bd + D_GMAX], gam)
+                if p == 0:
+                    diag[bd + D_XI] = xi
+                    diag[bd + D_ETA] = eta
+                    diag[bd + D_FT] = Ft
+    for k in range(3):
+        R[5 * k] = F[k, 1]
+        R[5 * k + 1] = F[k, 2]
+        R[5 * k + 2] = M[k, 0]
+        R[5 * k + 3] = M[k, 1]
+        R[5 * k + 4] = M[k, 2]
+    for j in range(4):
+        k = 3 + j
+        R[5 * k] = F[k, 1]
+        R[5 * k + 1] = F[k, 2]
+        R[5 * k + 2] = M[k, 0]
+        R[5 * k + 3] = M[k, 2]
+        R[5 * k + 4] = axle[j] - C_BEARING * q[5 * k + 4]
+
+
+@njit(cache=True)
+def jacobian_kernel(
+    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
+    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, h, J,
+):
+    """Central-difference Jacobian dR/dq (35 x 35) with steps h (35) [m, rad, rad/s]."""
+    Rp = np.empty(NQ)
+    Rm = np.empty(NQ)
+    diag = np.empty(NDIAG)
+    qq = q.copy()
+    for c in range(NQ):
+        qq[c] = q[c] + h[c]
+        residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                        F_AS, k_AS, ctab, r0, creep_law, mu, G, Rp, diag)
+        qq[c] = q[c] - h[c]
+        residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                        F_AS, k_AS, ctab, r0, creep_law, mu, G, Rm, diag)
+        qq[c] = q[c]
+        for r in range(NQ):
+            J[r, c] = (Rp[r] - Rm[r]) / (2.0 * h[c])
+
+
+@njit(cache=True)
+def _lu_factor(LU, piv):
+    """In-place LU factorisation with partial pivoting; returns False if singular."""
+    n = LU.shape[0]
+    for k in range(n):
+        p = k
+        big = abs(LU[k, k])
+        for i in range(k + 1, n):
+            if abs(LU[i, k]) > big:
+                big = abs(LU[i, k])
+                p = i
+        piv[k] = p
+        if big == 0.0:
+            return False
+        if p != k:
+            for c in range(n):
+                tmp = LU[k, c]
+                LU[k, c] = LU[p, c]
+                LU[p, c] = tmp
+        inv = 1.0 / LU[k, k]
+        for i in range(k + 1, n):
+            LU[i, k] *= inv
+            f = LU[i, k]
+            if f != 0.0:
+                for c in range(k + 1, n):
+                    LU[i, c] -= f * LU[k, c]
+    return True
+
+
+@njit(cache=True)
+def _lu_solve(LU, piv, b, x):
+    n = LU.shape[0]
+    for i in range(n):
+        x[i] = b[i]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = x[k]
+            x[k] = x[p]
+            x[p] = tmp
+    for i in range(n):
+        s = x[i]
+        for c in range(i):
+            s -= LU[i, c] * x[c]
+        x[i] = s
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for c in range(i + 1, n):
+            s -= LU[i, c] * x[c]
+        x[i] = s / LU[i, i]
+
+
+@njit(cache=True)
+def newton_kernel(
+    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
+    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G,
+    h, J, LU, piv, state, tol_f, tol_x, max_step, max_iter, refresh, info,
+):
+    """Modified Newton on the residual, in place on q (compiled fast path of the stepper).
+
+    J, LU, piv: Jacobian, its factors and pivots, reused across calls while ``state[0]`` is 1
+    (set to 1 here after a factorisation; the caller sets 0 to force a new Jacobian).
+    Convergence: max |R| <= tol_f and max |dx_i| / tol_x_i <= 1. Steps longer than max_step
+    are scaled down; failed steps halved (Euclidean norm). info: [converged, iterations,
+    jacobians, max |R|, worst equation].
+    """
+    n = q.size
+    Rv = np.empty(n)
+    Rn = np.empty(n)
+    dx = np.empty(n)
+    qn_ = np.empty(n)
+    diag = np.empty(NDIAG)
+    nj = 0
+    residual_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                    F_AS, k_AS, ctab, r0, creep_law, mu, G, Rv, diag)
+    fresh = False
+    if state[0] == 0:
+        jacobian_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                        F_AS, k_AS, ctab, r0, creep_law, mu, G, h, J)
+        LU[:, :] = J
+        nj += 1
+        fresh = True
+        if not _lu_factor(LU, piv):
+            info[0] = 0.0
+            info[1] = 0.0
+            info[2] = nj
+            return
+        state[0] = 1
+    for it in range(1, max_iter + 1):
+        _lu_solve(LU, piv, Rv, dx)
+        nr = 0.0
+        n2 = 0.0
+        worst = 0
+        over = 0.0
+        conv_x = 0.0
+        for i in range(n):
+            dx[i] = -dx[i]
+            if abs(Rv[i]) > nr:
+                nr = abs(Rv[i])
+                worst = i
+            n2 += Rv[i] * Rv[i]
+            over = max(over, abs(dx[i]) / max_step[i])
+            conv_x = max(conv_x, abs(dx[i]) / tol_x[i])
+        if not np.isfinite(over):
+            break
+        if nr <= tol_f and conv_x <= 1.0:
+            for i in range(n):
+                q[i] += dx[i]
+            info[0] = 1.0
+            info[1] = it
+            info[2] = nj
+            info[3] = nr
+            info[4] = worst
+            return
+        lam = 1.0 if over <= 1.0 else 1.0 / over
+        ok = False
+        nn = 0.0
+        for _ in range(11):
+            for i in range(n):
+                qn_[i] = q[i] + lam * dx[i]
+            residual_kernel(qn_, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
+                            arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, Rn, diag)
+            nn = 0.0
+            for i in range(n):
+                nn += Rn[i] * Rn[i]
+            if nn < n2:
+                ok = True
+                break
+            lam *= 0.5
+        if not ok:
+            if fresh:
+                break
+        else:
+            for i in range(n):
+                q[i] = qn_[i]
+                Rv[i] = Rn[i]
+        if (not ok) or (nn > refresh * refresh * n2 and not fresh) or lam < 1.0:
+            jacobian_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
+                            arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, h, J)
+            LU[:, :] = J
+            nj += 1
+            fresh = True
+            if not _lu_factor(LU, piv):
+                state[0] = 0
+                break
+        else:
+            fresh = False
+    nr = 0.0
+    worst = 0
+    for i in range(n):
+        if abs(Rv[i]) > nr:
+            nr = abs(Rv[i])
+            worst = i
+    info[0] = 0.0
+    info[1] = max_iter
+    info[2] = nj
+    info[3] = nr
+    info[4] = worst

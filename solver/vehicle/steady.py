@@ -1,0 +1,664 @@
+"""Quasi-static solutions: static equilibrium, steady curving, marching along a route (DESIGN §6).
+
+:class:`QuasiStaticModel` binds a vehicle parameter set to the compiled residual of
+:mod:`solver.vehicle.quasistatic`; the functions below solve it by Newton-Raphson
+(:func:`solver.numerics.newton`).
+
+Symbols
+-------
+=======  ======================================================  =====
+symbol   meaning                                                 unit
+=======  ======================================================  =====
+R        curve radius (+ left, inf = straight)                    m
+C        cant (superelevation of the outer rail, >= 0)           m
+V        speed                                                   m/s
+phi_t    cant angle asin(C / G_c), signed like the curvature     rad
+F_AS     air-spring vertical forces (springs 1..4)               N
+k_AS     air-spring vertical stiffness (linear stand-in)         N/m
+h_v      vehicle step                                            s
+Q, Y     wheel load and lateral force on the wheel (+ left)      N
+=======  ======================================================  =====
+
+Outputs use the channel names of :mod:`solver.variables`. Y is the lateral force of the rail
+on the wheel in the wheelset's track frame, positive to the left (so that the sum over wheels
+balances m (V^2 kappa cos phi_t - g sin phi_t)); Y/Q is signed in the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..constants import g
+from ..contact import CREEP_LAWS, standard_pair
+from ..errors import ConvergenceError, ParameterError
+from ..numerics.newton import NewtonResult, newton
+from ..variables import CHANNELS
+from .conical import conical_table
+from .contact_prep import soften_vanishing_patches
+from .elements import VehicleArrays, build_arrays
+from .frames import BodyFrames, circular_frames, track_frames
+from .kinematics import body_poses, lever_geometry, spring_geometry, suspension_kinematics
+from .params import VehicleParams, load_vehicle
+from .quasistatic import (
+    CREEP_KALKER_LINEAR,
+    D_GMAX,
+    D_N0,
+    D_NP,
+    D_Q,
+    D_SPRING,
+    D_Y,
+    DW,
+    EQUATIONS,
+    NDIAG,
+    NQ,
+    UNKNOWNS,
+    jacobian_kernel,
+    newton_kernel,
+    residual_kernel,
+)
+
+__all__ = [
+    "QuasiStaticModel",
+    "QuasiStaticStepper",
+    "channels_from_arrays",
+    "RouteResult",
+    "SteadyResult",
+    "march_route",
+    "static_equilibrium",
+    "steady_curving",
+]
+
+_CREEP_IDS = {"kalker_linear": CREEP_KALKER_LINEAR, **CREEP_LAWS}
+_FD_STEP = np.array([1e-7, 1e-7, 1e-7, 1e-7, 1e-7] * 3 + [1e-7, 1e-7, 1e-7, 1e-7, 1e-5] * 4)
+_TOL_X = np.array([1e-8] * 15 + [1e-8, 1e-8, 1e-8, 1e-8, 1e-6] * 4)
+ACCEPT_F = 0.1  # [N, N m] residual accepted when Newton stalls (~2e-6 of a wheel load)
+_MAX_STEP = np.array([5e-3] * 15 + [2e-3, 1e-3, 2e-3, 2e-3, 0.05] * 4)  # [m, rad, rad/s]
+
+
+class QuasiStaticModel:
+    """The quasi-static equations of one vehicle: residual, Jacobian and a Newton solve.
+
+    Parameters
+    ----------
+    params : VehicleParams or str
+        Parameter set or its name.
+    mu : float, optional
+        Friction coefficient [-] (default: the parameter set's).
+    creep_law : str, optional
+        Saturation law name (default: the parameter set's).
+    profiles : str, optional
+        Contact pair: ``"conical"`` (synthetic cones, :mod:`solver.vehicle.conical`) or a
+        tabulated pair name (default: the parameter set's).
+
+    Notes
+    -----
+    Air spring j (1 front right, 2 front left, 3 rear right, 4 rear left) pushes the carbody up
+    and the bogie down with F = F_AS[j] + k_AS[j] d_A[j] (+ c_z d_A_dot), d_A the deflection
+    (+ compression) from the nominal height. Defaults: F_AS = m_c g / 4, k_AS = the set's
+    ``vertical_k`` (a linear stand-in for a spring of fixed air mass). To linearise a pneumatic
+    force F*(d*) with stiffness k* about the deflection d*, pass F_AS = F* - k* d*, k_AS = k*;
+    :meth:`spring_and_lever` gives d_A and the lever angles theta_L of a state.
+    """
+
+    def __init__(
+        self,
+        params: VehicleParams | str = "narrow_gauge_emu",
+        *,
+        mu: float | None = None,
+        creep_law: str | None = None,
+        profiles: str | None = None,
+    ) -> None:
+        p = load_vehicle(params) if isinstance(params, str) else params
+        self.params = p
+        self.arrays: VehicleArrays = build_arrays(p)
+        self.mu = float(p.contact.mu if mu is None else mu)
+        if not 0.0 < self.mu <= 1.0:
+            raise ParameterError("mu", "", f"friction coefficient {self.mu:g} out of range "
+                                 "(allowed: 0 < x <= 1)")
+        law = p.contact.creep_law if creep_law is None else creep_law
+        if law not in _CREEP_IDS:
+            raise ParameterError("creep_law", "", f"{law!r} not available here "
+                                 f"(allowed: {', '.join(_CREEP_IDS)})")
+        self.creep_law = law
+        self.profiles = p.contact.profiles if profiles is None else profiles
+        if self.profiles == "conical":
+            self.ctab = conical_table(p.G_c / 2, p.r0, p.contact.conicity)
+            self.G = p.contact.G
+        else:
+            table = standard_pair(self.profiles)
+            self.ctab = soften_vanishing_patches(table.arrays)
+            self.G = table.G
+            if abs(table.r0 - p.r0) > 1e-3:
+                raise ParameterError(p.file, "geometry.r0", f"{p.r0:g} m does not match the "
+                                     f"contact pair {self.profiles!r} (r0 = {table.r0:g} m)")
+        P = self.ctab.P
+        #: largest contact angle of the profile pair (flange flank) [rad], for Nadal's limit
+        self.gamma_flange = float(np.max(np.where(P[..., 0] < 0.5, P[..., 1], 0.0)))
+        self.z_rigid0 = float(np.interp(0.0, self.ctab.y0 + self.ctab.dy * np.arange(
+            self.ctab.z_rigid.size), self.ctab.z_rigid))
+        self._sg = spring_geometry(p)
+        self._lg = lever_geometry(p)
+        self.F_AS0 = np.full(4, p.carbody.m * g / 4)
+        self.k_AS0 = np.full(4, p.secondary.k_AS)
+
+    # -- kernels -------------------------------------------------------------------------------
+    def _args(self, fr: BodyFrames, F_AS: np.ndarray | None, k_AS: np.ndarray | None) -> tuple:
+        a = self.arrays
+        return (
+            fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V), a.body, a.el_i, a.el_f, a.arb,
+            self.F_AS0 if F_AS is None else np.asarray(F_AS, dtype=float),
+            self.k_AS0 if k_AS is None else np.asarray(k_AS, dtype=float),
+            self.ctab, self.params.r0, _CREEP_IDS[self.creep_law], self.mu, self.G,
+        )
+
+    def residual(
+        self,
+        q: np.ndarray,
+        frames: BodyFrames,
+        *,
+        F_AS: np.ndarray | None = None,
+        k_AS: np.ndarray | None = None,
+        q_n: np.ndarray | None = None,
+        qd_n: np.ndarray | None = None,
+        h_v: float | None = None,
+        alpha: float = 1.0,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Residual [N, N m] (35,) and diagnostics at state q.
+
+        q_dot = (1 + alpha) (q - q_n) / h_v - alpha qd_n with step h_v [s]; alpha = 1 is the
+        paper's eq. (12), alpha = 0 backward differences; q_dot = 0 when h_v is None.
+        """
+        q = np.asarray(q, dtype=float)
+        qn, qdn, ih = self._rates(q, q_n, qd_n, h_v, alpha)
+        R = np.empty(NQ)
+        diag = np.empty(NDIAG)
+        residual_kernel(q, qn, qdn, ih, *self._args(frames, F_AS, k_AS), R, diag)
+        return R, diag
+
+    def jacobian(self, q: np.ndarray, frames: BodyFrames, **kw: Any) -> np.ndarray:
+        """dR/dq (35, 35) by central differences inside the compiled kernel (same keywords as
+        :meth:`residual`)."""
+        q = np.asarray(q, dtype=float)
+        qn, qdn, ih = self._rates(q, kw.get("q_n"), kw.get("qd_n"), kw.get("h_v"),
+                                  kw.get("alpha", 1.0))
+        J = np.empty((NQ, NQ))
+        jacobian_kernel(q, qn, qdn, ih, *self._args(frames, kw.get("F_AS"), kw.get("k_AS")),
+                        _FD_STEP, J)
+        return J
+
+    @staticmethod
+    def _rates(q, q_n, qd_n, h_v, alpha):
+        # the kernel forms q_dot = 2 inv_h (q - q_n) - qd_n
+        if h_v is None:
+            return q.copy(), np.zeros(NQ), 0.0
+        qdn = np.zeros(NQ) if qd_n is None else alpha * np.asarray(qd_n, dtype=float)
+        return np.asarray(q_n, dtype=float), qdn, 0.5 * (1.0 + alpha) / h_v
+
+    def spring_and_lever(self, q: np.ndarray, frames: BodyFrames) -> tuple[np.ndarray, np.ndarray]:
+        """Air-spring deflections d_A [m] (+ compression) and geometric levelling-valve lever
+        angles theta_L [rad] of springs/valves 1..4 at state q (see kinematics.py)."""
+        d_A = np.empty(4)
+        theta = np.empty(4)
+        suspension_kinematics(np.asarray(q, dtype=float), frames.O, frames.A, self.arrays.body,
+                              self._sg, self._lg, d_A, theta)
+        return d_A, theta
+
+    def poses(self, q: np.ndarray, frames: BodyFrames) -> tuple[np.ndarray, np.ndarray]:
+        """Global CoG positions (7, 3) [m] and rotation matrices (7, 3, 3) of carbody, bogies
+        1-2 and wheelsets 1-4 at state q."""
+        Rg = np.empty((7, 3))
+        Ab = np.empty((7, 3, 3))
+        body_poses(np.asarray(q, dtype=float), frames.O, frames.A, self.arrays.body, Rg, Ab)
+        return Rg, Ab
+
+    def initial_state(self) -> np.ndarray:
+        """A start state with all wheels in contact (wheelsets 0.1 mm into the rails)."""
+        q = np.zeros(NQ)
+        for k in range(7):
+            q[5 * k + 1] = self.z_rigid0 - 1e-4
+        return q
+
+    def solve(
+        self,
+        frames: BodyFrames,
+        q0: np.ndarray,
+        *,
+        J0: np.ndarray | None = None,
+        tol_f: float = 1e-5,
+        tol_x: float | np.ndarray | None = None,
+        max_iter: int = 40,
+        where: str = "",
+        **kw: Any,
+    ) -> tuple[np.ndarray, NewtonResult]:
+        """Newton solve of the residual from q0; raises ConvergenceError naming ``where``
+        (s, t) and the worst equation when it fails."""
+        fun = lambda x: self.residual(x, frames, **kw)[0]
+        jac = lambda x: self.jacobian(x, frames, **kw)
+        tx = _TOL_X if tol_x is None else _TOL_X * (np.asarray(tol_x) / 1e-8)
+        res = newton(fun, jac, q0, tol_f=tol_f, tol_x=tx, max_iter=max_iter, J0=J0,
+                     max_step=_MAX_STEP)
+        if not res.converged and res.residual_norm <= ACCEPT_F and np.all(np.isfinite(res.x)):
+            # Newton stalls at kinks of the linearly interpolated contact tables with a tiny
+            # residual left; accept it (flagged in the message)
+            res.converged = True
+            res.message = f"accepted at |R| = {res.residual_norm:.2g} (table kink)"
+        if not res.converged:
+            raise ConvergenceError(
+                f"quasi-static solve did not converge{(' at ' + where) if where else ''} after "
+                f"{res.iterations} iterations ({res.message}); worst equation "
+                f"'{EQUATIONS[res.worst]}' with |R| = {res.residual_norm:.3g}"
+            )
+        return res.x, res
+
+
+# -- results ------------------------------------------------------------------------------------
+def state_channels(q: np.ndarray, diag: np.ndarray, frames: BodyFrames) -> dict[str, float]:
+    """Channel values (names from solver.variables) of one solved state."""
+    ch = channels_from_arrays(np.asarray(q)[None, :], np.asarray(diag)[None, :])
+    out = {k: float(v[0]) for k, v in ch.items()}
+    out["v"] = float(frames.V)
+    out["track.kappa"] = float(frames.kappa[0])
+    return out
+
+
+def patch_counts(diag: np.ndarray) -> np.ndarray:
+    """Active contact patches per wheel, shape (4, 2) [axle, side 0 left / 1 right]."""
+    return np.array([[int(diag[DW * (2 * j + s) + D_NP]) for s in range(2)] for j in range(4)])
+
+
+def patch_forces(diag: np.ndarray) -> np.ndarray:
+    """Normal force per patch, shape (4, 2, 2) [axle, side, tread/flange] [N]."""
+    return np.array([[[diag[DW * (2 * j + s) + D_N0 + p] for p in range(2)] for s in range(2)]
+                     for j in range(4)])
+
+
+def contact_angles(diag: np.ndarray) -> np.ndarray:
+    """Largest contact angle in contact per wheel, shape (4, 2) [rad] (0 when lifted)."""
+    return np.array([[diag[DW * (2 * j + s) + D_GMAX] for s in range(2)] for j in range(4)])
+
+
+def nadal_limit(gamma: float | np.ndarray, mu: float) -> float | np.ndarray:
+    """Nadal's limit (tan gamma - mu) / (1 + mu tan gamma) [-] for contact angle gamma [rad]
+    and friction coefficient mu [-]."""
+    tg = np.tan(gamma)
+    return (tg - mu) / (1.0 + mu * tg)
+
+
+@dataclass
+class SteadyResult:
+    """A solved steady state: q (35,), channels (name -> value), patches (4, 2), frames."""
+
+    q: np.ndarray
+    channels: dict[str, float]
+    patches: np.ndarray
+    patch_N: np.ndarray
+    gamma_max: np.ndarray
+    frames: BodyFrames
+    newton: NewtonResult
+    residual: np.ndarray
+    info: dict[str, float] = field(default_factory=dict)
+
+    def __getitem__(self, name: str) -> float:
+        return self.channels[name]
+
+
+def _result(model: QuasiStaticModel, q: np.ndarray, fr: BodyFrames, res: NewtonResult,
+            **kw: Any) -> SteadyResult:
+    R, diag = model.residual(q, fr, **kw)
+    ch = state_channels(q, diag, fr)
+    _, theta = model.spring_and_lever(q, fr)
+    for j in range(4):
+        ch[f"lv{j + 1}.theta"] = float(theta[j])
+    return SteadyResult(q=q, channels=ch, patches=patch_counts(diag),
+                        patch_N=patch_forces(diag), gamma_max=contact_angles(diag), frames=fr,
+                        newton=res, residual=R)
+
+
+def cant_angle(radius: float, cant: float, G_c: float) -> float:
+    """Signed cant angle phi_t [rad] for radius [m] (+ left, inf straight) and cant [m] >= 0."""
+    if not 0.0 <= cant < G_c:
+        raise ParameterError("cant", "", f"cant {cant:g} m out of range (allowed: 0 <= x < {G_c:g})")
+    sign = -1.0 if radius < 0 else 1.0
+    return sign * math.asin(cant / G_c)
+
+
+def static_equilibrium(model: QuasiStaticModel, V: float = 0.0, **kw: Any) -> SteadyResult:
+    """Equilibrium on straight level track at speed V [m/s] (fixed air-spring forces)."""
+    return steady_curving(model, math.inf, 0.0, V, **kw)
+
+
+def steady_curving(
+    model: QuasiStaticModel,
+    radius: float,
+    cant: float,
+    V: float,
+    *,
+    q0: np.ndarray | None = None,
+    F_AS: np.ndarray | None = None,
+    k_AS: np.ndarray | None = None,
+    steps: int = 4,
+) -> SteadyResult:
+    """Steady curving on a circular curve: radius [m] (+ left, inf straight), cant [m], V [m/s].
+
+    Tries a direct Newton solve from q0 (default: static state); if that fails, continues in
+    curvature and cant from the straight track with adaptive steps (first step 1/steps).
+    """
+    if not (math.isinf(radius) or abs(radius) >= 10.0):
+        raise ParameterError("radius", "", f"{radius:g} m out of range (allowed: |x| >= 10 [m])")
+    if V < 0 or V > 120.0:
+        raise ParameterError("speed", "", f"{V:g} m/s out of range (allowed: 0 <= x <= 120 [m/s])")
+    kappa = 0.0 if math.isinf(radius) else 1.0 / radius
+    phi = cant_angle(radius, cant, model.params.G_c)
+    x_off = model.arrays.x_off
+    kw = {"F_AS": F_AS, "k_AS": k_AS}
+    where = f"R = {radius:g} m, cant = {cant:g} m, V = {V:g} m/s"
+    if q0 is None:
+        q0 = model.initial_state()
+    fr = circular_frames(x_off, kappa, phi, V)
+    try:
+        q, res = model.solve(fr, q0, where=where, **kw)
+        return _result(model, q, fr, res, **kw)
+    except ConvergenceError:
+        if kappa == 0.0 and phi == 0.0:  # the static problem itself: nothing to continue from
+            raise
+    # adaptive continuation in curvature and cant from the straight track
+    q = static_equilibrium(model, V, F_AS=F_AS, k_AS=k_AS).q if steps >= 0 else q0
+    lam, dlam, J = 0.0, 1.0 / max(steps, 4), None
+    while lam < 1.0:
+        step = min(dlam, 1.0 - lam)
+        f = circular_frames(x_off, (lam + step) * kappa, (lam + step) * phi, V)
+        try:
+            q_new, res = model.solve(f, q, J0=J, where=where, max_iter=60, **kw)
+        except ConvergenceError:
+            dlam = 0.5 * step
+            J = None
+            if dlam < 1.0 / 64:
+                return _pseudo_transient(model, x_off, kappa, phi, V, lam, q, where, kw)
+            continue
+        q, J, lam = q_new, res.J, lam + step
+        dlam = min(1.5 * step, 0.25)
+    return _result(model, q, fr, res, **kw)
+
+
+def _pseudo_transient(model: QuasiStaticModel, x_off: np.ndarray, kappa: float, phi: float,
+                      V: float, lam0: float, q: np.ndarray, where: str, kw: dict
+                      ) -> SteadyResult:
+    """Steady state by marching in pseudo-time (backward differences, creep damping) while
+    curvature and cant ramp from lam0 to their final values, then holding them until the
+    state is stationary; a last Newton solve with q_dot = 0 polishes it. Used when plain
+    continuation fails (e.g. on steep parts of a contact table near the flange)."""
+    h_v = 0.05  # [s] pseudo-time step
+    stepper = QuasiStaticStepper(model, q, alpha=0.0, tol_f=0.01)
+
+    def advance(la: float, lb: float, depth: int) -> None:
+        f = circular_frames(x_off, lb * kappa, lb * phi, V)
+        saved = (stepper.q.copy(), stepper.qd.copy())
+        try:
+            stepper.step(f, h_v * (lb - la) / dl, where=where, **kw)
+        except ConvergenceError:
+            if depth >= 8:
+                raise
+            stepper.q, stepper.qd = saved
+            advance(la, 0.5 * (la + lb), depth + 1)
+            advance(0.5 * (la + lb), lb, depth + 1)
+
+    n = max(int(math.ceil((1.0 - lam0) * 400)), 1)
+    dl = (1.0 - lam0) / n
+    for i in range(n):
+        advance(lam0 + i * dl, lam0 + (i + 1) * dl, 0)
+    fr = circular_frames(x_off, kappa, phi, V)
+    for _ in range(400):
+        q_old = stepper.q.copy()
+        stepper.step(fr, h_v, where=where, **kw)
+        if np.max(np.abs(stepper.q - q_old) / _TOL_X) < 1.0:
+            break
+    try:
+        q, res = model.solve(fr, stepper.q, where=where, max_iter=20, **kw)
+    except ConvergenceError:
+        R, _ = model.residual(stepper.q, fr, **kw)
+        nr = float(np.max(np.abs(R)))
+        if nr > 0.05:  # [N, N m] as the marching tolerance (kinks of the contact tables)
+            raise
+        q = stepper.q
+        res = NewtonResult(q, True, 0, 0, nr, int(np.argmax(np.abs(R))), None,
+                           "stationary state of the pseudo-time march")
+    return _result(model, q, fr, res, **kw)
+
+
+@dataclass
+class RouteResult:
+    """Marching result: s [m], t [s] and channels (name -> array), patches (n, 4, 2),
+    states q (n, 35), global body poses (positions (n, 7, 3) [m], rotations (n, 7, 3, 3)),
+    air-spring deflections d_A and lever angles theta_L (n, 4) [m, rad], Newton iterations
+    and Jacobians per step, wall time [s]."""
+
+    s: np.ndarray
+    t: np.ndarray
+    channels: dict[str, np.ndarray]
+    patches: np.ndarray
+    q: np.ndarray
+    iterations: np.ndarray
+    jacobians: np.ndarray
+    positions: np.ndarray
+    rotations: np.ndarray
+    theta_L: np.ndarray
+    wall_time: float = 0.0
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        return self.channels[name]
+
+
+class QuasiStaticStepper:
+    """One vehicle step after another: q_dot from the step rule, warm starts, Jacobian reuse.
+
+    The co-simulation calls :meth:`step` once per vehicle step h_v with the air-spring forces of
+    that instant; marching with fixed forces is :func:`march_route`.
+
+    Parameters
+    ----------
+    model : QuasiStaticModel
+        The equations.
+    q0 : ndarray
+        Solved state to start from (35,).
+    alpha : float
+        q_dot = (1 + alpha) (q - q_n) / h_v - alpha qd_n [-]; 1 is the paper's eq. (12),
+        0 (default) backward differences (see :func:`march_route`).
+    tol_f : float
+        Newton residual tolerance [N, N m].
+    """
+
+    def __init__(self, model: QuasiStaticModel, q0: np.ndarray, *, alpha: float = 0.0,
+                 tol_f: float = 1e-3, J0: np.ndarray | None = None) -> None:
+        self.model = model
+        self.q = np.array(q0, dtype=float)
+        self.qd = np.zeros(NQ)
+        self._J: np.ndarray | None = None
+        if J0 is not None:
+            self._J = np.array(J0, dtype=float)
+            self._LU = self._J.copy()
+            self._piv = np.zeros(NQ, dtype=np.int64)
+            self._state = np.zeros(1, dtype=np.int64)
+        self.alpha = float(alpha)
+        self.tol_f = float(tol_f)
+
+    def step(self, frames: BodyFrames, h_v: float, *, where: str = "",
+             F_AS: np.ndarray | None = None, k_AS: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
+        """Solve the next state over h_v [s] in ``frames``; returns (q, diag, Newton result).
+
+        The compiled modified Newton (:func:`quasistatic.newton_kernel`) runs first; if it
+        fails, the Python Newton with Levenberg-Marquardt fallback retries from the same start.
+        """
+        m, a = self.model, self.alpha
+        kw = {"F_AS": F_AS, "k_AS": k_AS}
+        q_pred = self.q + h_v * self.qd
+        qn, qdn, ih = m._rates(q_pred, self.q, self.qd, h_v, a)
+        q_new = q_pred.copy()
+        if self._J is None:
+            self._J = np.empty((NQ, NQ))
+            self._LU = np.empty((NQ, NQ))
+            self._piv = np.zeros(NQ, dtype=np.int64)
+            self._state = np.zeros(1, dtype=np.int64)
+        info = np.zeros(5)
+        newton_kernel(q_new, qn, qdn, ih, *m._args(frames, F_AS, k_AS), _FD_STEP, self._J,
+                      self._LU, self._piv, self._state, self.tol_f, _TOL_X * 10.0, _MAX_STEP,
+                      40, 0.25, info)
+        if info[0] == 1.0:
+            res = NewtonResult(q_new, True, int(info[1]), int(info[2]), float(info[3]),
+                               int(info[4]), None)
+        else:
+            self._state[0] = 0
+            q_new, res = m.solve(frames, q_pred, J0=None, where=where, q_n=self.q,
+                                 qd_n=self.qd, h_v=h_v, alpha=a, tol_f=self.tol_f, tol_x=1e-7,
+                                 **kw)
+        qd = (1.0 + a) * (q_new - self.q) / h_v - a * self.qd
+        qd[19::5] = 0.0
+        self.q, self.qd = q_new, qd
+        _, diag = m.residual(q_new, frames, q_n=q_new, qd_n=-qd, h_v=1.0, **kw)
+        return q_new, diag, res
+
+
+def channels_from_arrays(q: np.ndarray, diag: np.ndarray) -> dict[str, np.ndarray]:
+    """Channel arrays (names from solver.variables) from states q (n, 35) and diag (n, NDIAG)."""
+    out: dict[str, np.ndarray] = {}
+    for i, name in enumerate(UNKNOWNS):
+        if name in CHANNELS:
+            out[name] = q[:, i].copy()
+    for j in range(4):
+        for s, lab in ((0, "l"), (1, "r")):
+            b = DW * (2 * j + s)
+            Q, Y = diag[:, b + D_Q], diag[:, b + D_Y]
+            w = f"wheel{j + 1}{lab}"
+            out[f"{w}.q"] = Q.copy()
+            out[f"{w}.y"] = Y.copy()
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out[f"{w}.yq"] = np.where(Q > 0, Y / np.where(Q > 0, Q, 1.0), np.nan)
+    for j in range(4):
+        out[f"spring{j + 1}.d_a"] = diag[:, D_SPRING + j].copy()
+        out[f"spring{j + 1}.f"] = diag[:, D_SPRING + 4 + j].copy()
+    return out
+
+
+def _grid_frames(track: Any, s_grid: np.ndarray, x_off: np.ndarray, V: float | None):
+    """Frames of all bodies at all steps, vectorised: O (n, 7, 3), A (n, 7, 3, 3), kappa,
+    phi_t (n, 7), V (n,)."""
+    s_raw = s_grid[:, None] + x_off[None, :]
+    s = np.clip(s_raw, 0.0, track.length)
+    O, A = track.frame(s.ravel())
+    O = O.reshape(s.shape + (3,)) + A.reshape(s.shape + (3, 3))[..., :, 0] * (s_raw - s)[..., None]
+    A = A.reshape(s.shape + (3, 3))
+    kap = np.asarray(track.curvature(s.ravel()), dtype=float).reshape(s.shape)
+    phi = np.asarray(track.cant_angle(s.ravel()), dtype=float).reshape(s.shape)
+    Vs = (np.asarray(track.speed(s_grid), dtype=float) if V is None
+          else np.full(s_grid.size, float(V)))
+    return (np.ascontiguousarray(O), np.ascontiguousarray(A), np.ascontiguousarray(kap),
+            np.ascontiguousarray(phi), Vs, s_raw)
+
+
+def march_route(
+    model: QuasiStaticModel,
+    track: Any,
+    *,
+    ds: float = 1.0,
+    s_start: float | None = None,
+    s_end: float | None = None,
+    F_AS: np.ndarray | None = None,
+    k_AS: np.ndarray | None = None,
+    V: float | None = None,
+    alpha: float = 0.0,
+    tol_f: float = 0.05,
+) -> RouteResult:
+    """March along a track with fixed air-spring forces and stiffness.
+
+    Steps of ds [m] of the carbody centre from s_start (default: a + b, so the front wheelset
+    is on the track) to s_end; h_v = ds / V. Starts from the steady solution at s_start.
+    A step whose Newton solve fails is halved and retried (down to ds / 64); then a
+    ConvergenceError names s, t and the worst equation.
+    V [m/s] overrides the track speed. alpha [-] weights the previous rate in
+    q_dot = (1 + alpha) (q - q_n) / h_v - alpha qd_n: alpha = 1 is the paper's eq. (12)
+    (trapezoidal; it rings undamped on the stiff creep-damped modes, amplification -> -1 for
+    h_v f22 / V >> 1), alpha = 0 (default) backward differences (L-stable). tol_f [N, N m] is
+    the Newton residual tolerance per step (default 0.05, ~1e-6 of a wheel load: tighter
+    tolerances stall at the kinks of the linearly interpolated contact tables).
+    """
+    import time
+
+    if abs(float(track.gauge) - model.params.gauge) > 1e-6:
+        raise ParameterError(model.params.file, "geometry.gauge",
+                             f"vehicle gauge {model.params.gauge:g} m does not match the track "
+                             f"gauge {float(track.gauge):g} m")
+    x_off = model.arrays.x_off
+    s0 = float(np.max(-x_off)) if s_start is None else float(s_start)
+    s1 = track.length - float(np.max(x_off)) if s_end is None else float(s_end)
+    n = max(int(math.ceil((s1 - s0) / ds)), 1)
+    s_grid = np.linspace(s0, s1, n + 1)
+    kw = {"F_AS": F_AS, "k_AS": k_AS}
+    t0 = time.perf_counter()
+    O, A, kap, phi, Vs, s_b = _grid_frames(track, s_grid, x_off, V)
+
+    def frames(i: int) -> BodyFrames:
+        return BodyFrames(O=O[i], A=A[i], kappa=kap[i], phi_t=phi[i], V=float(Vs[i]), s=s_b[i])
+
+    fr = frames(0)
+    R0 = 1.0 / fr.kappa[0] if fr.kappa[0] != 0 else math.inf
+    first = steady_curving(model, R0, abs(float(track.cant(s_grid[0]))), fr.V, **kw)
+    stepper = QuasiStaticStepper(model, first.q, alpha=alpha, tol_f=tol_f, J0=first.newton.J)
+    qs = np.empty((n + 1, NQ))
+    diags = np.empty((n + 1, NDIAG))
+    its = np.zeros(n + 1, dtype=int)
+    jac = np.zeros(n + 1, dtype=int)
+    t = np.zeros(n + 1)
+    qs[0] = first.q
+    diags[0] = model.residual(first.q, fr, **kw)[1]
+    def speed(s_: float) -> float:
+        return float(track.speed(s_)) if V is None else float(V)
+
+    def advance(sa: float, sb: float, Va: float, Vb: float, fr_b: BodyFrames, t_a: float,
+                depth: int):
+        """Step from sa to sb; on failure halve the step (at most 6 times)."""
+        h_v = (sb - sa) / max(0.5 * (Va + Vb), 1e-3)
+        where = f"s = {sb:.3f} m, t = {t_a + h_v:.3f} s"
+        saved = (stepper.q.copy(), stepper.qd.copy())
+        try:
+            qq, dg, rs = stepper.step(fr_b, h_v, where=where, **kw)
+            return qq, dg, rs, t_a + h_v
+        except ConvergenceError:
+            if depth >= 6:
+                raise
+            stepper.q, stepper.qd = saved
+            sm = 0.5 * (sa + sb)
+            Vm = speed(sm)
+            _, _, rs1, t_m = advance(sa, sm, Va, Vm, track_frames(track, sm, x_off, V), t_a,
+                                     depth + 1)
+            qq, dg, rs2, t_b = advance(sm, sb, Vm, Vb, fr_b, t_m, depth + 1)
+            rs2.iterations += rs1.iterations
+            rs2.jacobians += rs1.jacobians
+            return qq, dg, rs2, t_b
+
+    for i in range(1, n + 1):
+        qs[i], diags[i], res, t[i] = advance(s_grid[i - 1], s_grid[i], Vs[i - 1], Vs[i],
+                                             frames(i), t[i - 1], 0)
+        its[i], jac[i] = res.iterations, res.jacobians
+    wall = time.perf_counter() - t0
+    pos = np.empty((n + 1, 7, 3))
+    rot = np.empty((n + 1, 7, 3, 3))
+    th = np.empty((n + 1, 4))
+    dA = np.empty(4)
+    for i in range(n + 1):
+        body_poses(qs[i], O[i], A[i], model.arrays.body, pos[i], rot[i])
+        suspension_kinematics(qs[i], O[i], A[i], model.arrays.body, model._sg, model._lg, dA,
+                              th[i])
+    ch = channels_from_arrays(qs, diags)
+    for j in range(4):
+        ch[f"lv{j + 1}.theta"] = th[:, j].copy()
+    ch["v"] = Vs
+    ch["track.kappa"] = np.asarray(track.curvature(s_grid), dtype=float)
+    ch["track.cant"] = np.asarray(track.cant(s_grid), dtype=float)
+    pat = np.stack([diags[:, DW * (2 * j + s) + D_NP] for j in range(4) for s in range(2)],
+                   axis=1).reshape(n + 1, 4, 2).astype(int)
+    return RouteResult(s=s_grid, t=t, channels=ch, patches=pat, q=qs, iterations=its,
+                       jacobians=jac, positions=pos, rotations=rot, theta_L=th, wall_time=wall)
