@@ -27,6 +27,9 @@ solver.tol_step        Newton step tolerance                                    
 solver.max_iter        Newton iterations per step                                  -
 solver.creep_law       levi_chartet | johnson_vermeulen | polach                   -
 solver.mu              friction coefficient                                        -
+solver.coupling_iterations  0: the paper's explicit co-simulation; n > 0: redo the air
+                       step with the solved vehicle state up to n times (strong coupling,
+                       converges to the monolithic solution of the same equations)  -
 output.decimate_rrd    keep every n-th step in the Rerun recording                 -
 =====================  ==========================================================  ========
 """
@@ -60,6 +63,7 @@ class SolverSettings:
     max_iter: int = 25
     creep_law: str = "levi_chartet"
     mu: float = 0.3
+    coupling_iterations: int = 0
 
 
 @dataclass
@@ -198,6 +202,8 @@ def load_scenario(path: str | Path, **overrides: Any) -> Scenario:
         max_iter=so.integer("max_iter", lo=1, hi=1000, default=d.max_iter),
         creep_law=so.choice("creep_law", CREEP_LAWS, default=d.creep_law),
         mu=so.number("mu", lo=0.01, hi=1.0, default=d.mu),
+        coupling_iterations=so.integer("coupling_iterations", lo=0, hi=50,
+                                       default=d.coupling_iterations),
     )
     so.finish()
     if settings.h_a > settings.h_v_max:

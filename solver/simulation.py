@@ -44,4 +44,8 @@ def simulate(
     """
     if method not in METHODS:
         raise RailvizError(f"method {method!r} unknown (allowed: {', '.join(METHODS)})")
-    raise RailvizError(f"the {method} solver is not available yet in this build")
+    if method == "dynamic":
+        raise RailvizError("the dynamic reference solver is not available yet in this build")
+    from .cosim import run_quasi_static
+
+    return run_quasi_static(scenario, progress, cancel)

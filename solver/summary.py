@@ -13,10 +13,10 @@ Y/Q         derailment quotient                                             -
 x_i         position of axle i ahead of the carbody centre                  m
 ==========  ==============================================================  =====
 
-Residual imbalance after a curve: the mean unbalance dQ of each axle while that axle runs on the
-second half of the tangent that follows the curve's exit transition (or the last 20 % of the
-route after the last curve), minus the same mean on the tangent before the curve. Axle positions
-come from ``Solution.geometry["axle{i}_x"]``.
+Residual imbalance after a curve: the mean unbalance dQ of each axle while the whole vehicle (all
+four axles) runs on the second half of the tangent that follows the curve's exit transition,
+and the same mean on the second half of the tangent before the curve; ``change`` is after minus
+before. Axle positions come from ``Solution.geometry["axle{i}_x"]``.
 """
 
 from __future__ import annotations
@@ -77,13 +77,14 @@ def residual_imbalance(sol: Solution) -> list[dict[str, Any]]:
     if track is None or not all(f"wheel{i}{sd}.q" in sol for i in range(1, 5) for sd in "lr"):
         return []
     xs = axle_positions(sol)
+    x_hi, x_lo = max(xs), min(xs)
     rows = []
     for n, (blo, bhi, alo, ahi) in enumerate(_tangent_windows(track), 1):
         for i in range(1, 5):
-            s_ax = sol["s"] + xs[i - 1]
             dq = unbalance(sol, i)
-            before = _window_mean(s_ax, dq, blo, bhi)
-            after = _window_mean(s_ax, dq, alo, ahi)
+            # carbody positions with every axle inside the window
+            before = _window_mean(sol["s"], dq, blo - x_lo, bhi - x_hi)
+            after = _window_mean(sol["s"], dq, alo - x_lo, ahi - x_hi)
             rows.append({"curve": n, "axle": i, "before": before, "after": after,
                          "change": after - before})
     return rows

@@ -249,6 +249,36 @@ class Track:
         R[..., 2, 0], R[..., 2, 1], R[..., 2, 2] = 0.0, -sf, cf
         return origin, R
 
+    def frame_data(self, s: Any) -> tuple[np.ndarray, ...]:
+        """(origin (n, 3) [m], rotation (n, 3, 3), kappa [1/m], phi_t [rad]) at s [m] (1-D), in
+        one element lookup: the fast path for per-step use (same values as the single calls)."""
+        s, i, u = self._locate(np.atleast_1d(s))
+        el = self.elements
+        k0 = np.array([el[j].kappa0 for j in i])
+        k1 = np.array([el[j].kappa1 for j in i])
+        c0 = np.array([el[j].C0 for j in i])
+        c1 = np.array([el[j].C1 for j in i])
+        L = np.array([el[j].length for j in i])
+        f = u / L
+        kappa = k0 + (k1 - k0) * f
+        phi = np.arcsin((c0 + (c1 - c0) * f) / self.contact_distance)
+        psi = self._psi0[i] + k0 * u + 0.5 * (k1 - k0) / L * u**2
+        x = np.empty_like(u)
+        y = np.empty_like(u)
+        for n, j in enumerate(i):
+            dx, dy = self._local_xy(int(j), u[n : n + 1])
+            c, s_ = math.cos(self._psi0[j]), math.sin(self._psi0[j])
+            x[n] = self._xy0[j, 0] + c * dx[0] - s_ * dy[0]
+            y[n] = self._xy0[j, 1] + s_ * dx[0] + c * dy[0]
+        origin = np.stack([x, y, np.zeros_like(x)], axis=-1)
+        cp, sp = np.cos(psi), np.sin(psi)
+        cf, sf = np.cos(phi), np.sin(phi)
+        R = np.zeros(x.shape + (3, 3))
+        R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = cp, -sp * cf, -sp * sf
+        R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = sp, cp * cf, cp * sf
+        R[:, 2, 1], R[:, 2, 2] = -sf, cf
+        return origin, R, kappa, phi
+
     def speed(self, s: Any) -> np.ndarray:
         """Speed V(s) [m/s]: the element's set speed, with linear ramps (see ``speed_ramp``)."""
         s, i, u = self._locate(s)

@@ -75,11 +75,10 @@ def track_frames(track: Any, s_c: float, x_off: np.ndarray, V: float | None = No
     """
     s_raw = s_c + np.asarray(x_off, dtype=float)
     s = np.clip(s_raw, 0.0, track.length)
-    O, A = track.frame(s)
+    O, A, kappa, phi = track.frame_data(s)
     O = O + A[:, :, 0] * (s_raw - s)[:, None]
     V_ = float(track.speed(s_c)) if V is None else float(V)
     return BodyFrames(
         O=np.ascontiguousarray(O, dtype=float), A=np.ascontiguousarray(A, dtype=float),
-        kappa=np.asarray(track.curvature(s), dtype=float),
-        phi_t=np.asarray(track.cant_angle(s), dtype=float), V=V_, s=s_raw,
+        kappa=kappa, phi_t=phi, V=V_, s=s_raw,
     )

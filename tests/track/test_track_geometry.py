@@ -152,3 +152,12 @@ def test_speed_ramps_lie_in_the_faster_element():
     ramp = (s > 300) & (s < 400)
     assert np.max(np.abs(np.diff(V[ramp], 2))) < 1e-12  # linear
     assert float(t.speed(350.0)) == pytest.approx(25.0)
+
+
+def test_frame_data_fast_path_equals_the_single_calls(sample_track):
+    s = np.linspace(0, sample_track.length, 97)
+    O, R, kappa, phi = sample_track.frame_data(s)
+    O2, R2 = sample_track.frame(s)
+    assert np.allclose(O, O2, rtol=0, atol=1e-9) and np.allclose(R, R2, rtol=0, atol=1e-14)
+    assert np.array_equal(kappa, sample_track.curvature(s))
+    assert np.allclose(phi, sample_track.cant_angle(s), rtol=0, atol=1e-15)

@@ -1,0 +1,396 @@
+"""Co-simulation of the quasi-static vehicle and the air suspension (paper Fig. 5, DESIGN §7).
+
+For the macro step t_n -> t_{n+1} = t_n + h_v:
+
+1. extrapolate q* at t_{n+1} linearly from the last two vehicle solutions;
+2. integrate the air network by RK4 with step <= h_a from t_n to t_{n+1}, its inputs (spring
+   deflections d_A and LV lever angles theta_L) linear between their values at q_n and q*;
+3. solve the vehicle equations at t_{n+1} by Newton-Raphson with the air-spring forces of the
+   air state p* at t_{n+1}, linearised about the deflections of q*.
+
+h_v is variable: ``h_v_max`` while every body runs on a constant-curvature element (tangent or
+circular curve) away from its ends, ``h_v_transition`` when any body is on a transition or
+within one long step of an element boundary; a step whose Newton solve fails is halved and
+retried down to ``h_v_min``. The air always integrates the same physical time whatever h_v.
+Rig scenarios (no travel) step in time with the wheelsets held by the rig (lateral and yaw
+prescribed, creep forces off) and the bogie yaw prescribed relative to the carbody.
+
+Vehicle rates follow q_dot = (1 + alpha)(q - q_n)/h_v - alpha q_dot_n: alpha = 1 is the paper's
+eq. (12); the default alpha = 0 (backward differences) is L-stable, because eq. (12) rings
+undamped on the stiff creep-damped modes (see solver.vehicle.steady.march_route).
+
+Symbols
+-------
+=========  ==============================================================  =====
+symbol     meaning                                                         unit
+=========  ==============================================================  =====
+h_v        vehicle (macro) step                                            s
+h_a        air (RK4) step                                                  s
+q, q*      vehicle unknowns (35), extrapolated unknowns                    m, rad
+p, p*      air state (masses and link accumulators)                        kg
+s_c        carbody arc position                                            m
+=========  ==============================================================  =====
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from .coupling import AirVehicleCoupling
+from .errors import ConvergenceError, RailvizError
+from .pneumatics.network import load_network
+from .scenario import Scenario
+from .solution import Solution
+from .track import Element, Track
+from .vehicle import QuasiStaticModel, QuasiStaticStepper, steady_curving
+from .vehicle.frames import BodyFrames, track_frames
+from .vehicle.quasistatic import D_NP, DW, EQUATIONS, NQ
+from .vehicle.steady import channels_from_arrays
+
+_PARAMS = Path(__file__).with_name("parameter_sets")
+BODIES = ("carbody", "bogie1", "bogie2", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
+BLOCK = 50  # steps per progress/streaming block
+
+
+def air_network_file(vehicle: str) -> Path:
+    """The air-suspension network file of a vehicle parameter set (``<name>_air.toml``)."""
+    p = Path(vehicle)
+    if p.suffix == ".toml":
+        cand = p.with_name(p.stem + "_air.toml")
+    else:
+        cand = _PARAMS / f"{vehicle}_air.toml"
+    if not cand.is_file():
+        raise RailvizError(f"vehicle {vehicle!r}: no air suspension file {cand.name} beside its "
+                           "parameter set (needed for the co-simulation)")
+    return cand
+
+
+def _pose_channels(Rg: np.ndarray, Ab: np.ndarray) -> dict[str, np.ndarray]:
+    """Pose channels from CoG positions (n, 7, 3) [m] and rotation matrices (n, 7, 3, 3)."""
+    n = Rg.shape[0]
+    quat = Rotation.from_matrix(Ab.reshape(-1, 3, 3)).as_quat().reshape(n, 7, 4)  # xyzw
+    out: dict[str, np.ndarray] = {}
+    for k, b in enumerate(BODIES):
+        for a, axis in enumerate("xyz"):
+            out[f"{b}.pos_{axis}"] = Rg[:, k, a].copy()
+        out[f"{b}.quat_w"] = quat[:, k, 3].copy()
+        for a, axis in enumerate("xyz"):
+            out[f"{b}.quat_{axis}"] = quat[:, k, a].copy()
+    return out
+
+
+def _geometry(model: QuasiStaticModel) -> dict[str, float]:
+    x = model.arrays.x_off
+    p = model.params
+    g = {f"axle{i}_x": float(x[2 + i]) for i in range(1, 5)}
+    g.update({"carbody_length": float(2 * abs(x[1]) + 6.2), "carbody_width": 2.9,
+              "carbody_height": 2.4, "bogie_length": float(2 * abs(x[3] - x[1]) + 0.8),
+              "bogie_width": 2.1, "bogie_height": 0.35, "wheelset_length": float(2 * p.r0),
+              "wheelset_width": float(p.G_c + 0.15), "wheelset_height": float(2 * p.r0)})
+    return g
+
+
+class _Run:
+    """State of one co-simulation run (shared by the track and rig drivers)."""
+
+    def __init__(self, sc: Scenario, progress, cancel) -> None:
+        s = sc.solver
+        self.sc = sc
+        self.progress = progress
+        self.cancel = cancel
+        rig = sc.is_rig
+        self.model = QuasiStaticModel(sc.vehicle, mu=1e-9 if rig else s.mu, creep_law=s.creep_law)
+        net = load_network(air_network_file(sc.vehicle))
+        self.cp = AirVehicleCoupling(self.model, net, np.array(sc.lv_offset), sc.lv_dead_zone)
+        if sc.kappa is not None:
+            raise RailvizError("air.kappa override is not supported yet; set kappa in the "
+                               "vehicle's air suspension file")
+        self.buf: list[tuple] = []
+        self.sent = 0
+        self.t0 = time.perf_counter()
+        self.steps = self.newton_its = self.halvings = 0
+
+    def record(self, t: float, s_c: float, q: np.ndarray, diag: np.ndarray, fr: BodyFrames,
+               y: np.ndarray, u: np.ndarray) -> None:
+        """Keep the raw state of one vehicle step (channels are built in blocks)."""
+        d_A, theta = self.cp.deflection_and_angle(q, fr)
+        Rg, Ab = self.model.poses(q, fr)
+        self.buf.append((t, s_c, fr.V, float(fr.kappa[0]), float(fr.phi_t[0]), q.copy(),
+                         diag.copy(), d_A, theta, y.copy(), u.copy(), Rg, Ab))
+
+    def channels(self, start: int = 0, stop: int | None = None) -> dict[str, np.ndarray]:
+        """Registry channels of the recorded steps [start:stop]."""
+        rows = self.buf[start:stop]
+        if not rows:
+            return {}
+        cols = list(zip(*rows, strict=True))
+        t, s_c, V, kap, phi = (np.array(c, dtype=float) for c in cols[:5])
+        Q, D = np.array(cols[5]), np.array(cols[6])
+        d_A, theta = np.array(cols[7]), np.array(cols[8])
+        out: dict[str, np.ndarray] = {"t": t, "s": s_c, "v": V, "track.kappa": kap}
+        out.update(channels_from_arrays(Q, D))
+        G_c = self.model.params.G_c
+        out["track.cant"] = G_c * np.sin(phi)
+        for j in range(4):
+            out[f"spring{j + 1}.d_a"] = d_A[:, j]
+            out[f"lv{j + 1}.theta"] = theta[:, j]
+        air = [self.cp.channels(y, u) for y, u in zip(cols[9], cols[10], strict=True)]
+        for name in air[0]:
+            out[name] = np.array([a[name] for a in air])
+        out.update(_pose_channels(np.array(cols[11]), np.array(cols[12])))
+        for i in range(4):
+            for sd, lab in ((0, "l"), (1, "r")):
+                out[f"wheel{i + 1}{lab}.patches"] = D[:, DW * (2 * i + sd) + D_NP].copy()
+            ql, qr = out[f"wheel{i + 1}l.q"], out[f"wheel{i + 1}r.q"]
+            out[f"axle{i + 1}.dq"] = (ql - qr) / (ql + qr)
+        return out
+
+    def flush(self, fraction: float, track: Track | None) -> None:
+        if self.progress is None:
+            return
+        block = None
+        if len(self.buf) > self.sent:
+            block = Solution(self.channels(self.sent), {}, track, _geometry(self.model))
+            self.sent = len(self.buf)
+        self.progress(fraction, block)
+
+    def cancelled(self) -> bool:
+        return self.cancel is not None and self.cancel.is_set()
+
+    def solution(self, track: Track | None, status: str) -> Solution:
+        meta = {"status": status, "steps": self.steps, "newton_iterations": self.newton_its,
+                "halvings": self.halvings, "solve_time_s": time.perf_counter() - self.t0,
+                "vehicle": self.sc.vehicle, "scenario": self.sc.name,
+                "h_a": self.sc.solver.h_a, "h_v_max": self.sc.solver.h_v_max}
+        return Solution(self.channels(), meta, track, _geometry(self.model))
+
+
+# -- track runs -------------------------------------------------------------------------------
+def _step_size(track: Track, s_c: float, x_off: np.ndarray, V: float, sc: Scenario) -> float:
+    """h_v [s] at carbody position s_c: short on transitions and near element boundaries."""
+    st = sc.solver
+    margin = V * st.h_v_max + 1e-9
+    s_b = s_c + x_off
+    bnd = track.boundaries
+    inner = bnd[1:-1]
+    for si in s_b:
+        k = int(np.clip(np.searchsorted(bnd, si, side="right") - 1, 0, len(track.elements) - 1))
+        if track.elements[k].kind == "transition":
+            return st.h_v_transition
+        if inner.size and np.min(np.abs(inner - si)) < margin:
+            return st.h_v_transition
+    return st.h_v_max
+
+
+def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
+    """Quasi-static co-simulation along the scenario's track."""
+    run = _Run(sc, progress, cancel)
+    model, cp, st = run.model, run.cp, sc.solver
+    track = sc.track
+    if abs(track.gauge - model.params.gauge) > 1e-6:
+        raise RailvizError(f"{sc.source}: track gauge {track.gauge:g} m does not match the "
+                           f"vehicle {sc.vehicle!r} gauge {model.params.gauge:g} m")
+    x_off = model.arrays.x_off
+    s0 = max(sc.s_start, float(np.max(-x_off)))
+    s1 = min(sc.s_end if sc.s_end is not None else track.length, track.length - float(np.max(x_off)))
+    if s1 <= s0:
+        raise RailvizError(f"{sc.source}: the track is too short for the vehicle "
+                           f"(needs more than {float(np.ptp(x_off)):g} m)")
+    V0 = float(track.speed(s0))
+    fr = track_frames(track, s0, x_off, V0)
+    kap0 = float(track.curvature(s0))
+    R0 = 1.0 / kap0 if kap0 != 0 else math.inf
+    first = steady_curving(model, R0, abs(float(track.cant(s0))), V0)
+    q = first.q
+    u = cp.inputs(q, fr)
+    F0 = model.F_AS0 + model.k_AS0 * cp.d_A_of(u)
+    y = cp.initial_state(u, F0)
+    stepper = QuasiStaticStepper(model, q, tol_f=max(st.tol_force, 0.05), J0=first.newton.J)
+    F_eff, k_eff = cp.linearised_forces(y, u)
+    _, diag = model.residual(q, fr, F_AS=F_eff, k_AS=k_eff)
+    t, s_c = 0.0, s0
+    run.record(t, s_c, q, diag, fr, y, u)
+    q_prev, h_prev = None, None
+    status = "complete"
+    while s_c < s1 - 1e-9:
+        if run.cancelled():
+            status = "cancelled"
+            break
+        V = float(track.speed(s_c))
+        h_v = _step_size(track, s_c, x_off, V, sc)
+        ds = min(V * h_v, s1 - s_c)
+        try:
+            out = _advance(run, stepper, track, s_c, ds, q, q_prev, h_prev, y, u, t)
+        except ConvergenceError as err:
+            status = f"stopped at s = {s_c:.2f} m, t = {t:.2f} s: {err}"
+            break
+        q_prev, h_prev = q, out["h_v"]
+        q, y, u, t, s_c, fr, diag = (out[k] for k in ("q", "y", "u", "t", "s", "fr", "diag"))
+        run.record(t, s_c, q, diag, fr, y, u)
+        if len(run.buf) % BLOCK == 0:
+            run.flush((s_c - s0) / (s1 - s0), track)
+    if len(run.buf) <= 1 and status != "complete" and status != "cancelled":
+        raise ConvergenceError(status)
+    run.flush(1.0, track)
+    return run.solution(track, status)
+
+
+def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, ds: float,
+             q: np.ndarray, q_prev, h_prev, y: np.ndarray, u: np.ndarray, t: float,
+             depth: int = 0) -> dict[str, Any]:
+    """One macro step of length ds [m]; halves on Newton failure."""
+    model, cp, st = run.model, run.cp, run.sc.solver
+    Va, Vb = float(track.speed(s_c)), float(track.speed(s_c + ds))
+    h_v = ds / max(0.5 * (Va + Vb), 1e-6)
+    s_n = s_c + ds
+    fr = track_frames(track, s_n, model.arrays.x_off, Vb)
+    q_star = q if q_prev is None else q + (q - q_prev) * (h_v / h_prev)
+    u_star = cp.inputs(q_star, fr)
+    saved = (stepper.q.copy(), stepper.qd.copy())
+    where = f"s = {s_n:.3f} m, t = {t + h_v:.3f} s"
+    try:
+        y_star, _ = cp.net.advance(y, t, t + h_v, u, u_star, st.h_a)
+        F_eff, k_eff = cp.linearised_forces(y_star, u_star)
+        q_new, diag, res = stepper.step(fr, h_v, where=where, F_AS=F_eff, k_AS=k_eff)
+        run.newton_its += res.iterations
+        u_new = cp.inputs(q_new, fr)
+        for _ in range(st.coupling_iterations):  # strong coupling: redo the air with the solved q
+            y_star, _ = cp.net.advance(y, t, t + h_v, u, u_new, st.h_a)
+            F_eff, k_eff = cp.linearised_forces(y_star, u_new)
+            stepper.q, stepper.qd = saved[0].copy(), saved[1].copy()
+            q_it, diag, res = stepper.step(fr, h_v, where=where + " (coupling iteration)",
+                                           F_AS=F_eff, k_AS=k_eff)
+            run.newton_its += res.iterations
+            change = float(np.max(np.abs(q_it - q_new)))
+            q_new, u_new = q_it, cp.inputs(q_it, fr)
+            if change < 1e-9:
+                break
+    except ConvergenceError:
+        stepper.q, stepper.qd = saved
+        if h_v / 2 < st.h_v_min or depth >= 8:
+            raise
+        run.halvings += 1
+        half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t, depth + 1)
+        return _advance(run, stepper, track, half["s"], ds / 2, half["q"], q, half["h_v"],
+                        half["y"], half["u"], half["t"], depth + 1)
+    run.steps += 1
+    return {"q": q_new, "y": y_star, "u": u_new, "t": t + h_v, "s": s_n, "fr": fr,
+            "diag": diag, "h_v": h_v}
+
+
+# -- rig runs ---------------------------------------------------------------------------------
+def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
+    """Stationary rig (paper section 4.1): wheelsets held, bogie yaw and carbody force given."""
+    from .numerics.newton import newton
+
+    run = _Run(sc, progress, cancel)
+    model, cp, st, rig = run.model, run.cp, sc.solver, sc.rig
+    x_off = model.arrays.x_off
+    p = model.params
+    L = float(np.ptp(x_off)) + 40.0
+    track = Track([Element("tangent", L, 0.0, 0.0, 0.0, 0.0, 1e-3)], p.gauge, p.G_c)
+    s_c = 0.5 * L
+    fr = track_frames(track, s_c, x_off, 0.0)
+    first = steady_curving(model, math.inf, 0.0, 0.0)
+    q = first.q
+    u = cp.inputs(q, fr)
+    y = cp.initial_state(u, model.F_AS0 + model.k_AS0 * cp.d_A_of(u))
+    # prescribed: bogie yaw (k=1,2: index 5k+4), wheelset lateral and yaw (k=3..6: 5k, 5k+3)
+    idx_bogie = [9, 14]
+    idx_ws_y = [15, 20, 25, 30]
+    idx_ws_yaw = [18, 23, 28, 33]
+    scale = 1e7  # [N/m] or [N m/rad]: residual of a prescribed coordinate
+
+    def prescribed(t_: float) -> np.ndarray:
+        psi = float(rig.bogie_yaw(t_))
+        return np.array([psi, -psi, 0.0, 0.0, 0.0, 0.0, psi, psi, -psi, -psi])
+
+    pidx = np.array(idx_bogie + idx_ws_y + idx_ws_yaw)
+
+    def solve(t_: float, q0: np.ndarray, qn: np.ndarray, qdn: np.ndarray, h: float,
+              F_eff: np.ndarray, k_eff: np.ndarray) -> np.ndarray:
+        target = prescribed(t_)
+        F_y = float(rig.lateral_force(t_))
+        kw = {"F_AS": F_eff, "k_AS": k_eff, "q_n": qn, "qd_n": qdn, "h_v": h, "alpha": 0.0}
+
+        def fun(x):
+            R, _ = model.residual(x, fr, **kw)
+            R = R.copy()
+            R[0] += F_y
+            R[pidx] = scale * (x[pidx] - target)
+            return R
+
+        def jac(x):
+            J = model.jacobian(x, fr, **kw).copy()
+            J[pidx, :] = 0.0
+            J[pidx, pidx] = scale
+            return J
+
+        x0 = q0.copy()
+        x0[pidx] = target
+        res = newton(fun, jac, x0, tol_f=max(st.tol_force, 0.05), tol_x=1e-9, max_iter=st.max_iter)
+        if not res.converged:
+            raise ConvergenceError(f"rig step did not converge at t = {t_:.3f} s; worst equation "
+                                   f"'{EQUATIONS[res.worst]}' with |R| = {res.residual_norm:.3g}")
+        run.newton_its += res.iterations
+        return res.x
+
+    F_eff, k_eff = cp.linearised_forces(y, u)
+    q = solve(0.0, q, q, np.zeros(NQ), 1.0, F_eff, k_eff)
+    u = cp.inputs(q, fr)
+    _, diag = model.residual(q, fr, F_AS=F_eff, k_AS=k_eff)
+    t = 0.0
+    run.record(t, s_c, q, diag, fr, y, u)
+    qd = np.zeros(NQ)
+    q_prev, h_prev = None, None
+    breaks = np.unique(np.concatenate([rig.t_yaw, rig.t_force, [rig.duration]]))
+    status = "complete"
+    while t < rig.duration - 1e-9:
+        if run.cancelled():
+            status = "cancelled"
+            break
+        ramp = _rig_ramping(rig, t)
+        h_v = st.h_v_transition if ramp else st.h_v_max
+        nxt = breaks[breaks > t + 1e-9]
+        t_n = min(t + h_v, float(nxt[0]) if nxt.size else rig.duration)
+        h = t_n - t
+        q_star = q if q_prev is None else q + (q - q_prev) * (h / h_prev)
+        u_star = cp.inputs(q_star, fr)
+        y_star, _ = cp.net.advance(y, t, t_n, u, u_star, st.h_a)
+        F_eff, k_eff = cp.linearised_forces(y_star, u_star)
+        try:
+            q_new = solve(t_n, q_star, q, qd, h, F_eff, k_eff)
+        except ConvergenceError as err:
+            status = f"stopped at t = {t:.2f} s: {err}"
+            break
+        qd = (q_new - q) / h
+        q_prev, h_prev, q, y, t = q, h, q_new, y_star, t_n
+        u = cp.inputs(q, fr)
+        _, diag = model.residual(q, fr, F_AS=F_eff, k_AS=k_eff, q_n=q_prev, qd_n=qd, h_v=h,
+                                 alpha=0.0)
+        run.steps += 1
+        run.record(t, s_c, q, diag, fr, y, u)
+        if len(run.buf) % BLOCK == 0:
+            run.flush(t / rig.duration, None)
+    run.flush(1.0, None)
+    return run.solution(None, status)
+
+
+def _rig_ramping(rig, t: float) -> bool:
+    """True while either programme history changes at time t [s]."""
+    for tt, v in ((rig.t_yaw, rig.psi_b), (rig.t_force, rig.F_y)):
+        k = int(np.searchsorted(tt, t, side="right")) - 1
+        if 0 <= k < len(tt) - 1 and v[k + 1] != v[k]:
+            return True
+    return False
+
+
+def run_quasi_static(sc: Scenario, progress=None, cancel=None) -> Solution:
+    """Dispatch to the rig or the track driver."""
+    return run_rig(sc, progress, cancel) if sc.is_rig else run_track(sc, progress, cancel)

@@ -1,0 +1,174 @@
+"""Interface between the vehicle model and the air suspension network (DESIGN §5, §7).
+
+The vehicle gives the network its inputs: air-spring deflections d_A and levelling-valve lever
+angles theta_L = theta_geom(q) + theta_0 (3-D rod geometry incl. bogie yaw, plus the user's
+initial offset). The network gives the vehicle the air-spring vertical forces
+F_AS = (P_A - P_at) A_e(d_A) + F_S(d_A) (paper eq. 8) at the current air masses; the quasi-static
+model takes them linearised about the predicted deflection d*: F = F* + k* (d_A - d*), with k*
+the closed-spring stiffness dF/dd_A at fixed air mass (polytropic, from the network itself).
+
+A dead-zone override (scenario ``lv.dead_zone_deg``) is applied on the input side: the valve sees
+theta_eff = sign(theta) max(|theta| + dz_file - dz_new, 0), so its flow is zero for
+|theta| < dz_new and the characteristic keeps its shape beyond the dead zone.
+
+Symbols
+-------
+========  =============================================================  =====
+symbol    meaning                                                        unit
+========  =============================================================  =====
+d_A       air-spring deflection, + compression                           m
+theta_L   LV lever angle, + towards supply                               rad
+theta_0   initial LV offset (scenario)                                   rad
+P_A, P_B  spring and reservoir pressure (absolute)                       Pa
+F_AS      air-spring vertical force                                      N
+k_AS      closed-spring vertical stiffness dF_AS/dd_A                    N/m
+m_A, m_B  air masses of spring and reservoir                             kg
+========  =============================================================  =====
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .constants import p_atm
+from .pneumatics.network import PneumaticNetwork
+
+_EPS_D = 1e-5  # [m] deflection step of the stiffness difference
+
+
+@dataclass
+class AirVehicleCoupling:
+    """Maps vehicle states to network inputs and air states to spring forces.
+
+    Parameters
+    ----------
+    model : QuasiStaticModel
+        Vehicle equations (gives d_A and theta_geom through ``spring_and_lever``).
+    net : PneumaticNetwork
+        The 4-spring network with inputs ``spring<j>.d_a`` and ``lv<j>.theta``.
+    theta_0 : array of 4 float
+        Initial LV offsets [rad], + towards supply.
+    dead_zone : float, optional
+        Override of the LV dead-zone half-width [rad] (None: as in the network file).
+    P_at : float
+        Atmospheric pressure [Pa].
+    """
+
+    model: object
+    net: PneumaticNetwork
+    theta_0: np.ndarray
+    dead_zone: float | None = None
+    P_at: float = p_atm
+    _iu: np.ndarray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        names = list(self.net.input_names)
+        self._iu = np.array([names.index(f"spring{j}.d_a") for j in range(1, 5)]
+                            + [names.index(f"lv{j}.theta") for j in range(1, 5)])
+        self._n_in = len(names)
+        self.theta_0 = np.asarray(self.theta_0, dtype=float)
+        self._node_a = [self.net.node_index[f"spring{j}.a"] for j in range(1, 5)]
+        self._node_b = [self.net.node_index[f"spring{j}.b"] for j in range(1, 5)]
+        self._springs = [self.net.air_springs[f"spring{j}.a"] for j in range(1, 5)]
+        vols = [v.name for v in self.net.volumes]
+        self._vol_a = [vols.index(f"spring{j}.a") for j in range(1, 5)]
+        self._vol_b = [vols.index(f"spring{j}.b") for j in range(1, 5)]
+        links = [ln.name for ln in self.net.links]
+        self._links = {name: i for i, name in enumerate(links)}
+        self._dz_file = np.array([self._lv_dead_zone(j) for j in range(1, 5)])
+        st = list(self.net.state_names)
+        self._lv_pos = [st.index(f"lv{j}.m_pos") for j in range(1, 5)]
+        self._lv_neg = [st.index(f"lv{j}.m_neg") for j in range(1, 5)]
+
+    def _lv_dead_zone(self, j: int) -> float:
+        link = next(ln for ln in self.net.links if ln.name == f"lv{j}")
+        return float(link.params["theta_dz"])
+
+    # -- vehicle -> air ------------------------------------------------------------------------
+    def deflection_and_angle(self, q: np.ndarray, frames) -> tuple[np.ndarray, np.ndarray]:
+        """d_A [m] (4) and theta_L = theta_geom + theta_0 [rad] (4) at state q in frames."""
+        d_A, theta = self.model.spring_and_lever(q, frames)
+        return d_A, theta + self.theta_0
+
+    def inputs(self, q: np.ndarray, frames) -> np.ndarray:
+        """Network input vector at vehicle state q (dead-zone override applied)."""
+        d_A, theta = self.deflection_and_angle(q, frames)
+        return self.inputs_from(d_A, theta)
+
+    def inputs_from(self, d_A: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """Network input vector from d_A [m] and theta_L [rad] (4 each)."""
+        u = np.zeros(self._n_in)
+        u[self._iu[:4]] = d_A
+        if self.dead_zone is not None:
+            a = np.abs(theta) + self._dz_file - self.dead_zone
+            theta = np.sign(theta) * np.maximum(a, 0.0)
+        u[self._iu[4:]] = theta
+        return u
+
+    def d_A_of(self, u: np.ndarray) -> np.ndarray:
+        return u[self._iu[:4]]
+
+    # -- air -> vehicle ------------------------------------------------------------------------
+    def spring_forces(self, y: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Air-spring forces F_AS [N] (4) at air state y, inputs u, and their closed-spring
+        stiffness dF/dd_A [N/m] (4) at fixed air mass (central difference through the network's
+        own polytropic volume law)."""
+        F = self._forces(y, u)
+        up, um = u.copy(), u.copy()
+        up[self._iu[:4]] += _EPS_D
+        um[self._iu[:4]] -= _EPS_D
+        k = (self._forces(y, up) - self._forces(y, um)) / (2.0 * _EPS_D)
+        return F, k
+
+    def _forces(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
+        P = self.net.node_pressures(y, u)
+        d = u[self._iu[:4]]
+        return np.array([sp.force(P[n], d[j], self.P_at)
+                         for j, (sp, n) in enumerate(zip(self._springs, self._node_a, strict=True))])
+
+    def linearised_forces(self, y: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(F_AS, k_AS) for the vehicle residual, whose spring force is F_AS + k_AS d_A:
+        the force linearised about the deflection d* of ``u_star``."""
+        F, k = self.spring_forces(y, u_star)
+        return F - k * self.d_A_of(u_star), k
+
+    def initial_state(self, u0: np.ndarray, F_target: np.ndarray) -> np.ndarray:
+        """Air state whose springs carry F_target [N] (4) at the deflections of u0, reservoirs
+        at the spring pressure (no orifice flow), link accumulators zero."""
+        d = self.d_A_of(u0)
+        pressures = {}
+        for j in range(4):
+            sp = self._springs[j]
+            F_at = sp.force(self.P_at, d[j], self.P_at)  # stopper part only
+            P = self.P_at + (F_target[j] - F_at) / sp.area(d[j])
+            pressures[f"spring{j + 1}.a"] = P
+            pressures[f"spring{j + 1}.b"] = P
+        return self.net.initial_state(pressures, u=u0)
+
+    # -- results -------------------------------------------------------------------------------
+    def channels(self, y: np.ndarray, u: np.ndarray) -> dict[str, float]:
+        """Air channels of the registry at air state y and inputs u."""
+        P = self.net.node_pressures(y, u)
+        _, q = self.net.rhs(y, u)
+        F = self._forces(y, u)
+        out: dict[str, float] = {}
+        for j in range(4):
+            n = j + 1
+            out[f"spring{n}.p_a"] = float(P[self._node_a[j]])
+            out[f"spring{n}.p_b"] = float(P[self._node_b[j]])
+            out[f"spring{n}.m_a"] = float(y[self._vol_a[j]])
+            out[f"spring{n}.m_b"] = float(y[self._vol_b[j]])
+            out[f"spring{n}.f"] = float(F[j])
+            out[f"lv{n}.mdot"] = float(q[self._links[f"lv{n}"]])
+            out[f"orifice{n}.mdot"] = float(q[self._links[f"orifice{n}"]])
+            out[f"lv{n}.m_supplied"] = float(y[self._lv_pos[j]])
+            out[f"lv{n}.m_exhausted"] = float(y[self._lv_neg[j]])
+        for k in (1, 2):
+            out[f"dpv{k}.mdot"] = float(q[self._links[f"dpv{k}"]])
+        return out
+
+    def total_mass(self, y: np.ndarray) -> float:
+        """Air mass in all springs and reservoirs [kg]."""
+        return float(np.sum(y[self._vol_a]) + np.sum(y[self._vol_b]))

@@ -1,0 +1,62 @@
+"""Convergence of the co-simulation in h_v and h_a, and the limit of strong coupling."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SAMPLES
+
+from solver import load_scenario, simulate
+from solver.track import single_curve
+
+
+def _run(h_v: float, h_a: float = 1e-3, iters: int = 0, offsets=(1.0, -1.0, -1.0, 1.0)):
+    sc = load_scenario(SAMPLES / "single_curve_r160.toml", **{
+        "solver.h_v_max": h_v, "solver.h_v_transition": h_v, "solver.h_v_min": h_v / 64,
+        "solver.h_a": h_a, "solver.coupling_iterations": iters, "lv.offset_deg": list(offsets)})
+    # a short curve (transitions 20 m, curve 30 m) keeps the runs small
+    sc.track = single_curve(160.0, 0.105, 10.0, 20.0, 30.0, 20.0, 40.0)
+    return simulate(sc)
+
+
+def _final(sol) -> np.ndarray:
+    """Wheel loads [N] and spring pressures [Pa] at the end of the run (exit tangent)."""
+    names = [f"wheel{i}{s}.q" for i in (1, 3) for s in "lr"] + [f"spring{j}.p_a" for j in range(1, 5)]
+    return np.array([sol[n][-1] for n in names])
+
+
+@pytest.fixture(scope="module")
+def ladder():
+    return {h: _run(h) for h in (0.4, 0.2, 0.1, 0.05)}
+
+
+def test_results_converge_as_the_vehicle_step_shrinks(ladder):
+    assert all(sol.complete for sol in ladder.values())
+    ref = _final(ladder[0.05])
+    err = [np.max(np.abs(_final(ladder[h]) - ref) / np.abs(ref)) for h in (0.4, 0.2, 0.1)]
+    assert err[0] > err[1] > err[2]
+    # observed order from the three coarse errors against the finest run: backward differences
+    # for the rates and linear extrapolation of q* are first order, so about 1 (0.6 .. 2.5).
+    # Measured when written: errors 3.6e-4, 1.4e-4, 6.0e-5 for h_v = 0.4, 0.2, 0.1 s; order 1.36.
+    order = np.log2((err[0] - err[1]) / (err[1] - err[2]))
+    assert 0.6 < order < 2.5, (err, order)
+    assert err[2] < 5e-3  # h_v = 0.1 s: within 0.5 % of the finest run
+
+
+def test_air_step_change_barely_moves_the_result():
+    a, b = _final(_run(0.2, h_a=2e-3)), _final(_run(0.2, h_a=5e-4))
+    # RK4 at h_a well below the air time constants (~2 ms): measured 1.6e-10 when written
+    assert np.max(np.abs(a - b) / np.abs(b)) < 1e-7
+
+
+def test_small_h_v_cosimulation_matches_the_strongly_coupled_solution():
+    diffs = []
+    for h in (0.2, 0.05):
+        loose, strong = _run(h), _run(h, iters=20)
+        assert loose.complete and strong.complete
+        diffs.append(np.max(np.abs(_final(loose) - _final(strong)) / np.abs(_final(strong))))
+    # the explicit exchange (q* extrapolated) differs from the monolithic solution of the same
+    # discrete equations (coupling iterated to 1e-9) by a splitting error that vanishes with
+    # h_v. Measured when written: 1.6e-4 at h_v = 0.2 s, 2.5e-5 at 0.05 s.
+    assert diffs[1] < diffs[0]
+    assert diffs[1] < 1e-4

@@ -1,0 +1,69 @@
+"""Single curve of the paper (section 4.2, Fig. 8) and the long route (Fig. 9)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from conftest import SAMPLES
+
+from solver import key_figures, load_scenario, simulate
+
+AX = (7.95, 5.85, -5.85, -7.95)  # axle positions ahead of the carbody centre [m]
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return simulate(load_scenario(SAMPLES / "single_curve_r160.toml"))
+
+
+def _in_curve(sol):
+    """Rows with every axle on the circular curve (150-250 m) [bool]."""
+    s = sol["s"]
+    return (s + min(AX) >= 150.0) & (s + max(AX) <= 250.0)
+
+
+def test_in_the_curve_outer_wheels_are_lighter_and_axle1_less_than_axle3(paper):
+    m = _in_curve(paper)
+    assert m.sum() > 10
+    # left-hand curve: outer = right. Cant excess at 10 km/h puts load on the inner wheels.
+    d1 = np.mean(paper["wheel1l.q"][m] - paper["wheel1r.q"][m])
+    d3 = np.mean(paper["wheel3l.q"][m] - paper["wheel3r.q"][m])
+    assert d1 > 0 and d3 > 0
+    # paper: the inner-outer difference of axle 1 is smaller than of axle 3 (uneven LV flow)
+    assert d1 < d3
+
+
+def test_residual_imbalance_remains_on_the_exit_tangent(paper):
+    (r1,) = [r for r in key_figures(paper)["residual_imbalance"] if r["axle"] == 1]
+    assert abs(r1["before"]) < 1e-6
+    assert abs(r1["after"]) > 0.01  # more than 1 % unbalance left by the LVs
+
+
+def test_without_lv_flow_no_residual_remains():
+    sol = simulate(load_scenario(SAMPLES / "single_curve_r160.toml", **{"lv.dead_zone_deg": 9.0}))
+    assert all(np.all(sol[f"lv{j}.mdot"] == 0.0) for j in range(1, 5))
+    for r in key_figures(sol)["residual_imbalance"]:
+        assert abs(r["after"]) < 1e-4, r  # only Newton tolerance and orifice settling
+
+
+def test_zero_offsets_leave_less_residual_than_the_papers(paper):
+    zero = simulate(load_scenario(SAMPLES / "single_curve_r160_zero.toml"))
+    after = {r["axle"]: abs(r["after"]) for r in key_figures(zero)["residual_imbalance"]}
+    after_p = {r["axle"]: abs(r["after"]) for r in key_figures(paper)["residual_imbalance"]}
+    assert after[1] < after_p[1]
+
+
+@pytest.mark.slow
+def test_long_route_imbalance_grows_with_offsets_and_not_without():
+    res = {}
+    for name, off in (("paper", [1.0, -1.0, -1.0, 1.0]), ("zero", [0.0] * 4)):
+        sol = simulate(load_scenario(SAMPLES / "long_route_20km.toml", **{"lv.offset_deg": off}))
+        assert sol.complete
+        r = [x["after"] for x in key_figures(sol)["residual_imbalance"] if x["axle"] == 1]
+        res[name] = np.array(r)
+    p, z = res["paper"], res["zero"]
+    assert len(p) == 30
+    # with offsets: |imbalance| after the last curves several times that after the first ones
+    assert np.mean(np.abs(p[-5:])) > 3 * np.mean(np.abs(p[:5]))
+    # without offsets it stays small and does not build up
+    assert np.mean(np.abs(z[-5:])) < 0.25 * np.mean(np.abs(p[-5:]))
