@@ -14,8 +14,8 @@ Symbols
 symbol       meaning                                                                        unit
 ===========  =============================================================================  =====
 y            wheelset lateral displacement relative to the track (table grid)               m
-z_rigid      wheelset height at rigid contact (both wheels touching, no penetration)        m
-phi_rigid    wheelset roll at rigid contact                                                 rad
+z_rigid      wheelset height at rigid contact (both wheels touching; past a fold: one)      m
+phi_rigid    wheelset roll at rigid contact (past a fold: continued, see Method)            rad
 g            vertical gap of a patch at the rigid position (0 for the patch in contact)     m
 gamma        contact angle in the wheelset y-z plane: the normal rail->wheel is             rad
              (-sin g, cos g) on the left and (+sin g, cos g) on the right wheel;
@@ -31,9 +31,20 @@ c11..c33     Kalker's coefficients at a/b = alpha_a/alpha_b and nu              
 
 Method
 ------
-For each y of the grid the roll phi is found (Brent) at which the smallest vertical distance
-between wheel and rail is the same on both sides; the wheelset is then lowered by that distance
-(z_rigid). The vertical gap along the wheel profile is then searched for local minima (profiles
+For y = 0, dy, 2 dy, ... the roll phi at which the smallest vertical distance between wheel and
+rail is the same on both sides is followed by continuation (Brent's method in a bracket around
+the secant prediction, on the branch where that difference rises with phi); the wheelset is
+then lowered until it touches (z_rigid). The branch is kinematically regular while
+2 b > r (tan g_L + tan g_R) (b: lateral contact positions, r: rolling radius): the contact
+normals meet above axle height. On the 70 deg flank of a narrow-gauge pair (narrow_1067,
+y = 7.0 mm) it ends in a fold: the rigid wheelset with free roll would snap through to another
+branch (about +5 mrad, +3 mm). No rigid position continuous in y exists there, so past a fold
+the reference roll phi_rigid continues with the branch's mean slope of its last points and only
+the flanging wheel touches (the other has a gap g > 0); z_rigid and phi_rigid stay continuous
+and the flanging wheel meets the flank as a wall of its contact angle. (Before contact table
+3 a global Brent bracket picked another root past the fold: a jump of 3 mm and 5 mrad.)
+
+The vertical gap along the wheel profile is then searched for local minima (profiles
 resampled at 0.02 mm from a cubic spline of the points, minima refined by a parabola). The wheel
 profile is split where its angle first exceeds 0.2 rad going from the tape circle towards the
 flange (S1002: s = -23.9 mm, inside the zone the contact jumps over on UIC60 1:40): a minimum on
@@ -41,33 +52,42 @@ the flange side of that point is the flange patch, otherwise the tread patch; in
 lowest minimum is kept. Limitation: a contact point that slides continuously across the split
 changes slot between two grid points, and the linear interpolation then sees both slots absent
 within that one grid step (no force for |y - y_j| < 0.05 mm); no such crossing occurs for the
-shipped pairs (checked in tests). A patch that does not exist at a grid point gets the gap
-:data:`G_ABSENT` (1 m, never active) and the geometry of the nearest grid point where it exists.
-The right side is computed as the mirror of the left one (y -> -y, roll -> -roll), so a pair of
-mirrored profiles gives an exactly mirrored table.
+shipped pairs (checked in tests). A patch that stops being a minimum (it merges with the
+neighbouring maximum of the gap curve) is continued from its last point: first along the
+shoulder it leaves (the point of locally smallest |dg/ds| within 1 mm; at the merge it is the
+minimum itself, so the gap is continuous) while that stays within 0.5 mm of the wheel's
+contact, then with a gap growing by 0.2 per metre of y up to 1 mm; only beyond that is it
+absent (gap :data:`G_ABSENT`, 1 m, never active; geometry of the nearest grid point with a
+patch). ``patch["exists"]`` marks the true minima. The right side is the mirror of the left
+one (y -> -y, roll -> -roll), so a pair of mirrored profiles gives an exactly mirrored table.
 
 Run time (elastic contact from the rigid table, small angles)
 -------------------------------------------------------------
     delta_v = (z_rigid(y) + phi_rigid(y) y_c) - (z + roll y_c) - g(y)
-    delta   = max(delta_v cos(gamma), 0),  N = K_H delta^1.5,  a, b = alpha_a,b N^(1/3)
+    delta   = max(delta_v cos(gamma) +- sin(gamma) r (roll - phi_rigid(y)), 0)   (+ left)
+    N = K_H delta^1.5,  a, b = alpha_a,b N^(1/3)
 
-delta_v is the vertical interpenetration at the patch when the wheelset is moved from its rigid
-position (same y) by dz and droll: the contact point is kept where the rigid search put it (its
-shift with the penetration is neglected, O(delta) on the location) and the vertical overlap is
-projected on the normal with cos(gamma) (exact for locally flat surfaces). Quantities are
-linearly interpolated in y; outside the grid y is clamped to its ends.
+delta is the normal interpenetration at the patch when the wheelset is moved from its reference
+position (same y) by dz and droll: the wheel point (y_c, -r) moves by dZ = dz + y_c droll and
+dY = r droll, and the approach along the normal (-+ sin g, cos g) is cos(g) dZ -+ sin(g) dY
+(the lateral term matters on the flange: r tan(g) ~ 1.2 m against y_c ~ 0.5 m at 70 deg).
+The contact point is kept where the search put it (its shift with the penetration is
+neglected, O(delta) on the location). Quantities are linearly interpolated in y; outside the
+grid y is clamped to its ends. At fixed z and roll the flange penetration grows with
+sin(gamma) per unit y (checked in tests).
 
 Notes
 -----
-* No roll dimension is tabulated: the roll enters only through delta_v (linear in
-  roll - phi_rigid(y)); the contact geometry is that of the rigid position at the same y.
+* No roll dimension is tabulated: the roll enters to first order through delta (linear in
+  roll - phi_rigid(y)); the contact geometry is that of the reference position at the same y.
   gamma is measured in the wheelset frame (the wheel profile angle), so the normal rotates with
   the wheelset; the track-frame angle is gamma + roll (left) and gamma - roll (right).
 * B <= 0 (conformal flange-root contact) has no Hertz solution; B is clamped to >= A/50 there
-  (never reached by the shipped pairs, whose B/A lies in 0.26..163). Flange patches reach
-  a/b ~ 24, beyond Kalker's table: see kalker.py (asymptotic continuation).
-* On the shipped pairs patches appear or vanish between grid points only where their gap is
-  >= 0.09 mm (they would carry >= ~100 kN before that discontinuity is felt; checked in tests).
+  (never reached by the shipped pairs' true minima, whose B/A lies in 0.26..163; continued
+  patches on a shoulder can reach it). Flange patches reach a/b ~ 24, beyond Kalker's table:
+  see kalker.py (asymptotic continuation).
+* True minima appear or vanish between grid points only where their gap is >= 0.09 mm (checked
+  in tests); with the continuation their gap stays continuous there.
 """
 
 from __future__ import annotations
@@ -108,18 +128,26 @@ __all__ = [
 FloatArray = npt.NDArray[np.float64]
 
 #: bump when the table computation changes (part of the cache key)
-CODE_VERSION = "contact-table-2"
+CODE_VERSION = "contact-table-4"
 #: gap given to a patch that does not exist at a grid point [m]
 G_ABSENT = 1.0
 GAMMA_FLANGE = 0.2  # wheel profile angle that starts the flange region [rad]
 B_OVER_A_MIN = 0.02
+ROLL_W0 = 1e-4  # first half-width of the roll bracket around the predicted root [rad]
+ROLL_W_MAX = 1.6e-3  # largest half-width (and largest step off the prediction) [rad]
+ROLL_BLEND = 5  # points of a rigid branch whose mean slope continues it past a fold [-]
+GHOST_WINDOW = 1.0e-3  # search half-width around the last position of a vanished patch [m]
+GHOST_G_MAX = 0.5e-3  # a ghost is followed while its gap stays below this [m]
+GHOST_STEP = 0.05e-3  # largest change of a ghost's gap between grid points [m]
+GHOST_SLOPE = 0.2  # then its gap grows with this slope per metre of y [-]
+GHOST_EXT_MAX = 1.0e-3  # ... up to this gap, beyond which the patch is absent [m]
 
 #: layout of the last axis of ``ContactArrays.P`` (per grid point, side, patch)
 PATCH_FIELDS = ("g", "gamma", "r", "y_c", "K_H", "alpha_a", "alpha_b", "c11", "c22", "c23",
                 "c33")
 #: layout of the last axis of the ``out`` array of :func:`contact_kernel`
 OUT_FIELDS = ("active", "delta", "N", "gamma", "r", "y_c", "a", "b", "c11", "c22", "c23", "c33",
-              "dN_ddelta_v", "dN_dy")
+              "dN_ddelta_v", "dN_dy", "dN_droll")
 _P = {k: i for i, k in enumerate(PATCH_FIELDS)}
 _O = {k: i for i, k in enumerate(OUT_FIELDS)}
 
@@ -270,6 +298,7 @@ class ContactPatches:
     c33: FloatArray
     dN_ddelta_v: FloatArray
     dN_dy: FloatArray
+    dN_droll: FloatArray
 
 
 # --------------------------------------------------------------------------- run time (compiled)
@@ -294,8 +323,8 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
         Written: out[side, patch, k] with k in :data:`OUT_FIELDS` order: 0 active (1.0/0.0),
         1 delta [m], 2 N [N], 3 gamma [rad], 4 r [m], 5 y_c [m], 6 a [m], 7 b [m], 8 c11,
         9 c22, 10 c23, 11 c33 [-], 12 dN/d(delta_v) [N/m], 13 dN/dy at fixed z and roll [N/m]
-        (exact derivative of the interpolated N inside the grid cell); both 0 when inactive.
-        dN/dz = -out[12] and dN/droll = -out[12] * y_c.
+        (exact derivative of the interpolated N inside the grid cell), 14 dN/droll at fixed y
+        and z [N/rad]; all three 0 when inactive. dN/dz = -out[12].
     """
     n = arrays.z_rigid.shape[0]
     u = (y - arrays.y0) / arrays.dy
@@ -313,6 +342,7 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
     dzr = (arrays.z_rigid[i + 1] - arrays.z_rigid[i]) / arrays.dy
     dpr = (arrays.phi_rigid[i + 1] - arrays.phi_rigid[i]) / arrays.dy
     for side in range(2):
+        sgn = 1.0 if side == 0 else -1.0
         for p in range(2):
             g = (1.0 - w) * P[i, side, p, 0] + w * P[i + 1, side, p, 0]
             gam = (1.0 - w) * P[i, side, p, 1] + w * P[i + 1, side, p, 1]
@@ -322,10 +352,11 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
             aa = (1.0 - w) * P[i, side, p, 5] + w * P[i + 1, side, p, 5]
             ab = (1.0 - w) * P[i, side, p, 6] + w * P[i + 1, side, p, 6]
             cg = math.cos(gam)
+            sg = sgn * math.sin(gam)
             dv = (zr + pr * yc) - (z + roll * yc) - g
             dyc = (P[i + 1, side, p, 3] - P[i, side, p, 3]) / arrays.dy
             dg = (P[i + 1, side, p, 0] - P[i, side, p, 0]) / arrays.dy
-            d = dv * cg
+            d = dv * cg + sg * r * (roll - pr)
             o = out[side, p]
             o[3] = gam
             o[4] = r
@@ -342,10 +373,15 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
                 o[6] = aa * c
                 o[7] = ab * c
                 o[12] = 1.5 * KH * sd * cg
+                o[14] = 1.5 * KH * sd * (sg * r - cg * yc)
                 ddv = dzr + dpr * yc + (pr - roll) * dyc - dg
                 dgam = (P[i + 1, side, p, 1] - P[i, side, p, 1]) / arrays.dy
                 dKH = (P[i + 1, side, p, 4] - P[i, side, p, 4]) / arrays.dy
-                o[13] = dKH * d * sd + 1.5 * KH * sd * (ddv * cg - dv * math.sin(gam) * dgam)
+                dr = (P[i + 1, side, p, 2] - P[i, side, p, 2]) / arrays.dy
+                dlat = sgn * ((math.cos(gam) * dgam * r + math.sin(gam) * dr) * (roll - pr)
+                              - math.sin(gam) * r * dpr)
+                o[13] = dKH * d * sd + 1.5 * KH * sd * (ddv * cg - dv * math.sin(gam) * dgam
+                                                       + dlat)
             else:
                 o[0] = 0.0
                 o[1] = 0.0
@@ -354,6 +390,7 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
                 o[7] = 0.0
                 o[12] = 0.0
                 o[13] = 0.0
+                o[14] = 0.0
 
 
 def wheelset_contact(table: ContactTable, y: float, z: float, roll: float) -> ContactPatches:
@@ -452,22 +489,62 @@ def _local_minima(g: FloatArray, tol: float = 1e-7) -> list[int]:
     return accepted
 
 
-def _rigid_roll(side: _Side, y: float) -> float:
-    f = lambda phi: side.min_gap(y, phi) - side.min_gap(-y, -phi)
-    lo, hi = -0.05, 0.05
-    flo, fhi = f(lo), f(hi)
-    if not (flo < 0.0 < fhi):
-        if flo == 0.0:
-            return lo
-        raise RailvizError(f"contact search: no rigid roll bracketed at y = {y * 1e3:.2f} mm "
-                           "(check gauge, flange-back distance and profiles)")
-    return float(brentq(f, lo, hi, xtol=1e-13, rtol=1e-13, maxiter=200))
+def _roll_f(side: _Side, y: float, phi: float) -> float:
+    """Difference of the smallest vertical gaps left - right at roll phi [m]."""
+    return side.min_gap(y, phi) - side.min_gap(-y, -phi)
+
+
+def _track_root(side: _Side, y: float, p: float) -> float | None:
+    """Root of f(phi) = min_gap_left - min_gap_right near the prediction p on a branch where f
+    rises with phi (the kinematically regular branches); None if there is none within 1 mrad."""
+    w = ROLL_W0
+    while w <= ROLL_W_MAX:
+        a, b = p - w, p + w
+        fa, fb = _roll_f(side, y, a), _roll_f(side, y, b)
+        if fa < 0.0 < fb:
+            r = float(brentq(lambda x: _roll_f(side, y, x), a, b, xtol=1e-13, rtol=1e-13,
+                             maxiter=200))
+            e = 1e-7
+            if _roll_f(side, y, r + e) > _roll_f(side, y, r - e) and abs(r - p) <= ROLL_W_MAX:
+                return r
+            return None
+        w *= 2.0
+    return None
+
+
+def _rigid_rolls(side: _Side, y: FloatArray) -> tuple[FloatArray, np.ndarray]:
+    """Reference roll on the grid y = 0, dy, 2 dy, ... [rad] and the mask of its points on the
+    rigid branch (both wheels touching).
+
+    The branch starting at phi(0) = 0 is followed by continuation (root near the secant
+    prediction). It can end in a fold, where the constraint Jacobian is singular: the two
+    contact normals meet at axle height, 2 b = r (tan g_L + tan g_R) (reached on the 70 deg
+    flank when the gauge is narrow: narrow_1067 at y = 7.0 mm). Past the fold the rigid
+    wheelset with free roll snaps through to another branch (about 5 mrad more roll and 3 mm
+    higher); no continuous rigid solution exists. The reference roll is then continued
+    linearly with the mean slope of the last ``ROLL_BLEND`` points of the branch and only the
+    flanging wheel touches (the other wheel has a gap): the elastic wheelset keeps the roll it
+    had and meets the flank as a wall of its contact angle."""
+    n = y.size
+    phi = np.zeros(n)
+    rigid = np.ones(n, dtype=bool)
+    for j in range(1, n):
+        p = 2.0 * phi[j - 1] - phi[j - 2] if j >= 2 else phi[j - 1]
+        r = _track_root(side, y[j], p)
+        if r is None:
+            k = max(j - 1 - ROLL_BLEND, 0)
+            slope = (phi[j - 1] - phi[k]) / (y[j - 1] - y[k]) if j > 1 else 0.0
+            phi[j:] = phi[j - 1] + slope * (y[j:] - y[j - 1])
+            rigid[j:] = False
+            break
+        phi[j] = r
+    return phi, rigid
 
 
 def _patches_left(side: _Side, y: float, z: float, phi: float) -> list[dict]:
     """Patches of the left wheel at the rigid position: one dict per class (tread, flange)."""
     g, Y = side.gap(y, z, phi)
-    w, ra = side.wheel, side.rail
+    w = side.wheel
     best: list[dict | None] = [None, None]
     mins = _local_minima(g)
     if not mins:
@@ -477,19 +554,89 @@ def _patches_left(side: _Side, y: float, z: float, phi: float) -> list[dict]:
         t, gmin = _parabola(g, i)
         lo, hi = max(i - 1, 0), min(i + 1, w.s.size - 1)
         s_c = float(w.s[i] + t * (w.s[hi] - w.s[lo]) / max(hi - lo, 1))
-        slope = float(np.interp(s_c, w.s, w.slope))
-        gamma = math.atan(-slope)
         k = 1 if s_c < side.s_split else 0
         if best[k] is not None and best[k]["g"] <= gmin:
             continue
-        F = float(np.interp(s_c, w.s, w.h))
-        Yc = float(np.interp(s_c, w.s, Y))
-        s_r = Yc - side.e_r
-        kr = float(np.interp(s_r, ra.s, ra.kappa))
-        kw = float(np.interp(s_c, w.s, w.kappa))
-        best[k] = {"g": max(gmin, 0.0), "gamma": gamma, "r": side.r0 + F,
-                   "y_c": side.y_tc + s_c, "s_w": s_c, "y_r": Yc, "kappa_w": kw, "kappa_r": kr}
+        best[k] = _patch_at(side, s_c, max(gmin, 0.0), Y)
     return best  # type: ignore[return-value]
+
+
+def _patch_at(side: _Side, s_c: float, g: float, Y: FloatArray) -> dict:
+    """Geometry of a patch at wheel coordinate s_c with gap g (Y: track positions of the
+    wheel samples)."""
+    w, ra = side.wheel, side.rail
+    gamma = math.atan(-float(np.interp(s_c, w.s, w.slope)))
+    F = float(np.interp(s_c, w.s, w.h))
+    Yc = float(np.interp(s_c, w.s, Y))
+    kr = float(np.interp(Yc - side.e_r, ra.s, ra.kappa))
+    kw = float(np.interp(s_c, w.s, w.kappa))
+    return {"g": g, "gamma": gamma, "r": side.r0 + F, "y_c": side.y_tc + s_c, "s_w": s_c,
+            "y_r": Yc, "kappa_w": kw, "kappa_r": kr}
+
+
+def _ghost(side: _Side, y: float, z: float, phi: float, p: int, s_prev: float) -> dict | None:
+    """Continuation of a vanished patch of class p near wheel coordinate s_prev: the point of
+    the gap curve where |dg/ds| is locally smallest (the shoulder left when a gap minimum
+    merges with its neighbouring maximum; at the merge it is the minimum itself, so the gap
+    continues continuously). None if that point is not inside the search window."""
+    g, Y = side.gap(y, z, phi)
+    s = side.wheel.s
+    cls = s < side.s_split if p == 1 else s >= side.s_split
+    idx = np.flatnonzero(cls & (np.abs(s - s_prev) <= GHOST_WINDOW) & np.isfinite(g))
+    if idx.size < 5:
+        return None
+    a = np.abs(np.gradient(g[idx]))
+    m = int(np.argmin(a))
+    if m == 0 or m == idx.size - 1:
+        return None
+    i = int(idx[m])
+    return _patch_at(side, float(s[i]), float(g[i]), Y)
+
+
+def _continue_vanished(side: _Side, raw: dict[str, np.ndarray], y: FloatArray,
+                       z_rigid: FloatArray, phi_rigid: FloatArray) -> np.ndarray:
+    """Give the left wheel's absent patch points next to existing ones a continuous gap: the
+    ghost of :func:`_ghost` while its gap is below GHOST_G_MAX, then a gap growing linearly
+    with slope GHOST_SLOPE from the last value. Returns the mask of points given geometry."""
+    n = y.size
+    filled = np.zeros((n, 2), dtype=bool)
+    for p in range(2):
+        ex = np.isfinite(raw["g"][:, 0, p])
+        if ex.all() or not ex.any():
+            continue
+        i = 0
+        while i < n:
+            if ex[i]:
+                i += 1
+                continue
+            a = i
+            while i < n and not ex[i]:
+                i += 1
+            b = i - 1  # absent run a..b
+            mid = 0.5 * (a + b)
+            seqs = []
+            if a > 0:
+                seqs.append((a - 1, [k for k in range(a, b + 1) if b + 1 >= n or k <= mid]))
+            if b < n - 1:
+                seqs.append((b + 1, [k for k in range(b, a - 1, -1) if a == 0 or k > mid]))
+            for j0, seq in seqs:
+                s_prev, g_last, y_last, alive = raw["s_w"][j0, 0, p], raw["g"][j0, 0, p], y[j0], True
+                for k in seq:
+                    gh = _ghost(side, y[k], z_rigid[k], phi_rigid[k], p, s_prev) if alive else None
+                    g_other = np.nanmin(raw["g"][k, 0, :])  # the patch of the wheel in contact
+                    if (gh is not None and gh["g"] - g_other <= GHOST_G_MAX
+                            and abs(gh["g"] - g_last) <= GHOST_STEP):
+                        for q, v in gh.items():
+                            raw[q][k, 0, p] = v
+                        s_prev, g_last, y_last = gh["s_w"], gh["g"], y[k]
+                        filled[k, p] = True
+                    else:
+                        alive = False
+                        g_ext = g_last + GHOST_SLOPE * abs(y[k] - y_last)
+                        if g_ext > GHOST_EXT_MAX:
+                            break  # absent from here on (G_ABSENT): never loaded this far
+                        raw["g"][k, 0, p] = g_ext
+    return filled
 
 
 def _placement(wheel: SampledProfile, rail: SampledProfile, gauge: float, flange_back: float,
@@ -578,10 +725,11 @@ def build_contact_table(wheel: Profile, rail: Profile, gauge: float, flange_back
     raw = {k: np.full((n, 2, 2), np.nan) for k in names}
     z_rigid = np.empty(n)
     phi_rigid = np.empty(n)
+    phi_pos, rigid_pos = _rigid_rolls(side, y[n_half:])
+    rigid = np.concatenate([rigid_pos[:0:-1], rigid_pos])
     for j in range(n_half, n):  # y >= 0; y < 0 by mirror
-        phi = 0.0 if j == n_half else _rigid_roll(side, y[j])
-        d = side.min_gap(y[j], phi)
-        z = -d
+        phi = phi_pos[j - n_half]
+        z = -min(side.min_gap(y[j], phi), side.min_gap(-y[j], -phi))
         for jj, yy, pp in ((j, y[j], phi), (n - 1 - j, -y[j], -phi)):
             z_rigid[jj] = z
             phi_rigid[jj] = pp
@@ -592,15 +740,23 @@ def build_contact_table(wheel: Profile, rail: Profile, gauge: float, flange_back
                     if pl[p] is not None:
                         for k in names:
                             raw[k][jj, sd, p] = pl[p][k]
+    exists = np.isfinite(raw["g"])
+    filled = _continue_vanished(side, raw, y, z_rigid, phi_rigid)
+    # the right wheel at y is the left wheel at -y mirrored
+    for k in names:
+        raw[k][:, 1, :] = raw[k][::-1, 0, :]
+    filled = np.stack([filled, filled[::-1]], axis=1)
     # the right side was computed in the mirrored frame: its y_c and y_r change sign
     raw["y_c"][:, 1, :] *= -1.0
     raw["y_r"][:, 1, :] *= -1.0
-    exists = np.isfinite(raw["g"])
-    # the patch in contact has gap 0 (both sides touch at the rigid position)
+    # the patch in contact has gap 0 (both sides touch at a rigid position; in a roll blend
+    # only the lower side does)
     gmin = np.min(np.where(exists, raw["g"], np.inf), axis=2)
+    gmin[~rigid] = gmin[~rigid].min(axis=1, keepdims=True)
     raw["g"] = raw["g"] - gmin[:, :, None]
-    _fill_absent(raw, exists)
-    raw["g"][~exists] = G_ABSENT
+    has_g = np.isfinite(raw["g"])
+    _fill_absent(raw, exists | filled)
+    raw["g"][~has_g] = G_ABSENT
     patch = _hertz_kalker(raw, E, nu)
     patch["exists"] = exists
     meta = {"wheel": wheel.name, "rail": rail.name, "rail_cant": rail_cant,

@@ -270,7 +270,9 @@ def test_patches_appear_and_vanish_only_with_a_large_gap(s1002):
 
 
 def test_kernel_derivatives_match_finite_differences(s1002):
-    # dN/dz = -dN/ddelta_v, dN/droll = -dN/ddelta_v y_c, dN/dy as returned (inside one cell)
+    # dN/dz = -dN/ddelta_v, dN/dy and dN/droll as returned (inside one cell); the roll term
+    # of the wheel point (y_c, -r) of the wheelset: dZ = y_c droll, dY = r droll, normal
+    # approach cos(g) dZ -/+ sin(g) dY (left/right normal (-/+ sin g, cos g))
     j = s1002.y.size // 2 + 57
     y0 = s1002.y[j] + 0.3 * (s1002.y[1] - s1002.y[0])
     z0, r0 = s1002.z_rigid[j] - 60e-6, s1002.phi_rigid[j]
@@ -285,7 +287,10 @@ def test_kernel_derivatives_match_finite_differences(s1002):
         dy = (wheelset_contact(s1002, y0 + h, z0, r0).N - wheelset_contact(
             s1002, y0 - h, z0, r0).N)[sd, 0] / (2 * h)
         assert dz == pytest.approx(-k, rel=1e-5)
-        assert dr == pytest.approx(-k * cp.y_c[sd, 0], rel=1e-5)
+        assert dr == pytest.approx(cp.dN_droll[sd, 0], rel=1e-5)
+        sgn, g = (1.0, -1.0)[sd], cp.gamma[sd, 0]
+        assert cp.dN_droll[sd, 0] == pytest.approx(
+            -k * cp.y_c[sd, 0] + sgn * k * math.tan(g) * cp.r[sd, 0], rel=1e-12)
         assert dy == pytest.approx(cp.dN_dy[sd, 0], rel=1e-5)
 
 

@@ -47,5 +47,7 @@ def test_softened_table_has_no_force_jump_where_the_tread_patch_vanishes():
 
     y0 = 6.25e-3
     assert tread_N(raw, y0) > 0 and tread_N(soft, y0) == pytest.approx(tread_N(raw, y0))
-    assert tread_N(raw, y0 + 1e-7) == 0.0  # the jump of the raw table
+    # the table itself now continues the vanished tread patch (contact table version 3), so
+    # neither the raw nor the softened table unloads it within 1e-7 m
+    assert tread_N(raw, y0 + 1e-7) > 0.99 * tread_N(raw, y0)
     assert tread_N(soft, y0 + 1e-7) > 0.99 * tread_N(soft, y0)
