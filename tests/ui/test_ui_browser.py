@@ -134,7 +134,8 @@ def test_ui_browser_page_inputs_reach_solver_and_update_plots_and_save(env, tmp_
     assert v["kappa"] == 1.0 / 250.0  # [1/m]
     assert v["cant"] == 0.08  # [m]
     assert v["speed"] == 40.0 / 3.6  # [m/s]
-    assert v["lv_offset"] == (math.radians(1.2), 0.0, 0.0, 0.0)  # [rad]
+    # LV1 as typed; LV2-4 keep the default scenario's offsets (paper pattern -1, -1, +1 deg)
+    assert v["lv_offset"] == tuple(math.radians(x) for x in (1.2, -1.0, -1.0, 1.0))  # [rad]
 
     _wait(lambda: _key_figures_text(page) != figures_before, what="new key figures in the page")
     _wait(lambda: all(a != b for a, b in zip(_plot_pixels(page), pixels_before, strict=True)),
