@@ -22,6 +22,7 @@ COMMANDS: list[str] = [
     "railviz.cmd_rrd2parquet",
     "railviz.cmd_serve",
     "railviz.cmd_sweep",
+    "railviz.cmd_compare",
     "railviz.cmd_bench",
 ]
 

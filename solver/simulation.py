@@ -45,7 +45,9 @@ def simulate(
     if method not in METHODS:
         raise RailvizError(f"method {method!r} unknown (allowed: {', '.join(METHODS)})")
     if method == "dynamic":
-        raise RailvizError("the dynamic reference solver is not available yet in this build")
+        from .reference import run_dynamic
+
+        return run_dynamic(scenario, progress, cancel)
     from .cosim import run_quasi_static
 
     return run_quasi_static(scenario, progress, cancel)
