@@ -41,6 +41,7 @@ __all__ = [
     "closed_spring_stiffness",
     "shape_slope",
     "shape_value",
+    "shape_value_row",
     "stopper_force",
 ]
 
@@ -48,24 +49,37 @@ SHAPE_POLY = 0
 SHAPE_TABLE = 1
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shape_value(kind: int, xs: np.ndarray, ys: np.ndarray, n: int, x: float) -> float:
     """Value of a shape at ``x`` [m]: polynomial sum ys[k] x^k (kind 0) or table (kind 1).
 
     Tables are piecewise linear through (xs[i], ys[i]), i < n, extrapolated linearly.
     """
+    return shape_value_row(kind, xs.reshape((1, xs.shape[0])), ys.reshape((1, ys.shape[0])), 0,
+                           n, x)
+
+
+@njit(cache=True, error_model="numpy")
+def shape_value_row(
+    kind: int, xs: np.ndarray, ys: np.ndarray, row: int, n: int, x: float
+) -> float:
+    """:func:`shape_value` [value unit] of the shape stored in row ``row`` of the 2-D arrays
+    ``xs`` [m], ``ys``, at ``x`` [m] (compiled networks keep all shapes in one array; a leaf
+    function with one return, so it costs no reference counting in compiled loops)."""
+    v = 0.0
     if kind == SHAPE_POLY:
-        v = 0.0
         for k in range(n - 1, -1, -1):
-            v = v * x + ys[k]
-        return v
-    i = 0
-    while i < n - 2 and x > xs[i + 1]:
-        i += 1
-    return ys[i] + (ys[i + 1] - ys[i]) * (x - xs[i]) / (xs[i + 1] - xs[i])
+            v = v * x + ys[row, k]
+    else:
+        i = 0
+        while i < n - 2 and x > xs[row, i + 1]:
+            i += 1
+        v = ys[row, i] + (ys[row, i + 1] - ys[row, i]) * (x - xs[row, i]) / (
+            xs[row, i + 1] - xs[row, i])
+    return v
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def shape_slope(kind: int, xs: np.ndarray, ys: np.ndarray, n: int, x: float) -> float:
     """Derivative d(shape)/dx at ``x`` [m] (per metre of x) of :func:`shape_value`."""
     if kind == SHAPE_POLY:
@@ -79,7 +93,7 @@ def shape_slope(kind: int, xs: np.ndarray, ys: np.ndarray, n: int, x: float) -> 
     return (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def stopper_force(d_A: float, c_comp: float, c_ext: float, k_stop: float) -> float:
     """Stopper force F_S [N] (+ pushes the spring ends apart) for deflection ``d_A`` [m]
     (+ compression): k_stop (d_A - c_comp) beyond ``c_comp`` [m], -k_stop (-d_A - c_ext) beyond
@@ -91,14 +105,14 @@ def stopper_force(d_A: float, c_comp: float, c_ext: float, k_stop: float) -> flo
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def air_spring_force(P: float, P_at: float, A_e: float, F_S: float) -> float:
     """Vertical force F_AS = (P - P_at) A_e + F_S [N] (paper eq. 8); ``P``, ``P_at`` [Pa],
     ``A_e`` [m^2], ``F_S`` [N]."""
     return (P - P_at) * A_e + F_S
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def closed_spring_stiffness(
     P: float, P_at: float, V: float, dV_dh: float, A_e: float, dA_dh: float, kappa: float
 ) -> float:

@@ -44,38 +44,54 @@ import math
 import numpy as np
 from numba import njit
 
-from .orifice import isentropic_nozzle_mass_flow
+from .orifice import isentropic_nozzle_mass_flow, isentropic_nozzle_mass_flow_c, nozzle_constants
 
 __all__ = [
     "lever_angle",
     "lv_lever_angle",
     "lv_mass_flow",
     "lv_reference_flow",
+    "lv_reference_flow_row",
     "lv_scaled_flow",
+    "lv_scaled_flow_c",
     "lv_scaling_factor",
 ]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lv_reference_flow(
     theta_L: float, theta_tab: np.ndarray, q_tab: np.ndarray, n: int, theta_dz: float
 ) -> float:
     """Characteristic flow [kg/s] at lever angle ``theta_L`` [rad]: 0 inside ``theta_dz`` [rad],
     else linear interpolation in (``theta_tab`` [rad], ``q_tab`` [kg/s]), held at the ends."""
+    return lv_reference_flow_row(theta_L, theta_tab.reshape((1, theta_tab.shape[0])),
+                                 q_tab.reshape((1, q_tab.shape[0])), 0, n, theta_dz)
+
+
+@njit(cache=True, error_model="numpy")
+def lv_reference_flow_row(
+    theta_L: float, theta_tab: np.ndarray, q_tab: np.ndarray, row: int, n: int, theta_dz: float
+) -> float:
+    """:func:`lv_reference_flow` [kg/s] with the table in row ``row`` of the 2-D arrays
+    ``theta_tab`` [rad], ``q_tab`` [kg/s] (compiled networks; a leaf function with one return,
+    so it costs no reference counting in compiled loops)."""
+    q = 0.0
     if abs(theta_L) <= theta_dz:
-        return 0.0
-    if theta_L <= theta_tab[0]:
-        return q_tab[0]
-    if theta_L >= theta_tab[n - 1]:
-        return q_tab[n - 1]
-    i = 0
-    while theta_L > theta_tab[i + 1]:
-        i += 1
-    w = (theta_L - theta_tab[i]) / (theta_tab[i + 1] - theta_tab[i])
-    return q_tab[i] + w * (q_tab[i + 1] - q_tab[i])
+        q = 0.0
+    elif theta_L <= theta_tab[row, 0]:
+        q = q_tab[row, 0]
+    elif theta_L >= theta_tab[row, n - 1]:
+        q = q_tab[row, n - 1]
+    else:
+        i = 0
+        while theta_L > theta_tab[row, i + 1]:
+            i += 1
+        w = (theta_L - theta_tab[row, i]) / (theta_tab[row, i + 1] - theta_tab[row, i])
+        q = q_tab[row, i] + w * (q_tab[row, i + 1] - q_tab[row, i])
+    return q
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lv_scaling_factor(
     P_u: float, P_d: float, T_u: float, T_d: float,
     P_u_ref: float, P_d_ref: float, T_ref: float, k: float, R_gas: float, r_lin: float,
@@ -86,7 +102,7 @@ def lv_scaling_factor(
     return isentropic_nozzle_mass_flow(P_u, P_d, T_u, T_d, 1.0, k, R_gas, r_lin) / ref
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lv_mass_flow(
     theta_L: float,
     P_A: float, T_A: float, P_MR: float, T_MR: float, P_at: float, T_at: float,
@@ -133,7 +149,7 @@ def lv_mass_flow(
                           r_lin)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lv_scaled_flow(
     q_ref: float, P_A: float, T_A: float, P_MR: float, T_MR: float, P_at: float, T_at: float,
     ref_sup: float, ref_ex: float, k: float, R_gas: float, r_lin: float,
@@ -142,16 +158,30 @@ def lv_scaled_flow(
     temperatures [K]: supply (q_ref > 0) by nozzle(P_MR -> P_A) / ``ref_sup``, exhaust by
     nozzle(P_A -> P_at) / ``ref_ex``, where ``ref_sup``, ``ref_ex`` [kg/(s m^2)] are the
     unit-area nozzle flows at the reference pressures (see :func:`lv_mass_flow`)."""
+    inv_k, crit, C1, C2, r_chk = nozzle_constants(k, R_gas)
+    return lv_scaled_flow_c(q_ref, P_A, T_A, P_MR, T_MR, P_at, T_at, ref_sup, ref_ex, inv_k,
+                            crit, C1, C2, r_chk, r_lin)
+
+
+@njit(cache=True, error_model="numpy")
+def lv_scaled_flow_c(
+    q_ref: float, P_A: float, T_A: float, P_MR: float, T_MR: float, P_at: float, T_at: float,
+    ref_sup: float, ref_ex: float, inv_k: float, crit: float, C1: float, C2: float,
+    r_chk: float, r_lin: float,
+) -> float:
+    """:func:`lv_scaled_flow` [kg/s] with the nozzle constants (``inv_k``, ``crit``, ``r_chk`` [-],
+    ``C1``, ``C2`` [sqrt(kg K/J)], see :func:`~solver.pneumatics.orifice.nozzle_constants`)
+    precomputed."""
     if q_ref > 0.0:
-        return q_ref * isentropic_nozzle_mass_flow(P_MR, P_A, T_MR, T_A, 1.0, k, R_gas,
-                                                   r_lin) / ref_sup
+        return q_ref * isentropic_nozzle_mass_flow_c(P_MR, P_A, T_MR, T_A, 1.0, inv_k, crit, C1,
+                                                     C2, r_chk, r_lin) / ref_sup
     if q_ref < 0.0:
-        return q_ref * isentropic_nozzle_mass_flow(P_A, P_at, T_A, T_at, 1.0, k, R_gas,
-                                                   r_lin) / ref_ex
+        return q_ref * isentropic_nozzle_mass_flow_c(P_A, P_at, T_A, T_at, 1.0, inv_k, crit, C1,
+                                                     C2, r_chk, r_lin) / ref_ex
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lever_angle(
     B_x: float, B_y: float, B_z: float, L_lever: float, L_rod: float
 ) -> float:
@@ -168,7 +198,7 @@ def lever_angle(
     return math.atan2(B_z, B_x) + math.acos(c / rho)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def lv_lever_angle(
     B_x: float, B_y: float, B_z: float, B0_x: float, B0_y: float, B0_z: float,
     L_lever: float, L_rod: float, theta_0: float,

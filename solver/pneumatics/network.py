@@ -9,7 +9,9 @@ so a supply path flowing backwards returns air to the supply, not to the atmosph
 are the same for all components, so m(t) - m(0) equals the cumulative boundary supply minus
 exhaust to rounding. Inputs (spring variables d_A or h, LV lever angles theta_L, valve spool
 positions, prescribed flows) are named; :meth:`PneumaticNetwork.advance` takes their values at
-t_n and t_{n+1} and interpolates linearly inside the macro step (DESIGN 7).
+t_n and t_{n+1} and interpolates linearly inside the macro step (DESIGN 7). All compiled code
+that reads the network arrays is one kernel (``_kernel``; the comment above it says why);
+:func:`rk4_advance`, :func:`network_rhs`, :func:`node_states` and :func:`link_flow` wrap it.
 
 Link kinds and their flow sign (q > 0):
 
@@ -57,11 +59,17 @@ from numba import njit
 from ..constants import R_air, T_ref, kappa_air, rho_ref
 from ..datafile import Table
 from ..errors import ParameterError
-from .air_spring import SHAPE_TABLE, AirSpring, Shape, shape_value
-from .diff_pressure_valve import dpv_mass_flow
+from .air_spring import SHAPE_TABLE, AirSpring, Shape, shape_value_row
+from .diff_pressure_valve import dpv_mass_flow_c
 from .gas import density_from_pressure, ideal_gas_density
-from .levelling_valve import lv_reference_flow, lv_scaled_flow
-from .orifice import isentropic_nozzle_mass_flow, iso6358_mass_flow, power_law_mass_flow
+from .levelling_valve import lv_reference_flow_row, lv_scaled_flow_c
+from .orifice import (
+    isentropic_nozzle_mass_flow,
+    isentropic_nozzle_mass_flow_c,
+    iso6358_mass_flow,
+    nozzle_constants,
+    power_law_mass_flow_c,
+)
 from .proportional_valve import spool_areas
 
 __all__ = [
@@ -111,99 +119,202 @@ KIND_PARAMS: dict[str, dict[str, tuple[float | None, float, float, str]]] = {
                            "p_w": (None, 0.0, 0.1, "m"), "n_h": (1.0, 1.0, 20.0, "-"),
                            "k": (kappa_air, 1.0001, 1.7, "-"), "r_lin": (0.999, 0.9, 1.0, "-")},
 }
-NF = 12  # float parameter columns per link
+NF = 15  # float parameter columns per link
+D0 = 10  # first column of the derived per-link constants (band slope, nozzle constants)
 NS = 64  # maximum points of a shape or table
 
 
 # --------------------------------------------------------------------------------------------
 # compiled kernels
 # --------------------------------------------------------------------------------------------
-@njit(cache=True)
-def _volume_of(i, u, vol_i, vol_f, sh_x, sh_y):
-    kind = vol_i[i, 0]
-    if kind < 0:
-        return vol_f[i, 0]
-    return shape_value(kind, sh_x[i], sh_y[i], vol_i[i, 2], u[vol_i[i, 1]])
+# Why one kernel: numba increfs the array arguments of a compiled function at its entry and
+# decrefs them on every exit unless it can prove that unnecessary, which it only does for leaf
+# functions (no calls). These are atomic updates (~40 % of the old run time was spent in two
+# instructions of NRT_incref/NRT_decref); a link law that took the network arrays cost
+# 100-200 ns per call (8 arrays in, up to 16 updates), far more than the law, and inlining at
+# the IR level (inline="always") re-creates the updates at every inlined call. Hence
+# :func:`_kernel` holds all code that reads the network arrays -- node states, link dispatch,
+# mass balance and the RK4 stages -- and calls only flow laws with scalar arguments and leaf
+# look-ups (shape_value_row, lv_reference_flow_row); its own updates happen once per macro
+# step. The public functions below are thin wrappers around it. error_model="numpy" (here and
+# in the laws) drops the ZeroDivisionError branches of every division, which also defeat the
+# pruning (a division by zero now gives inf/nan; nothing relied on the exception). Per-link
+# constants (band slopes, nozzle constants) are precomputed by the builder into link_f[:, D0:];
+# all of it evaluates the same expressions as before, so results are identical to the bit.
+MODE_ADVANCE, MODE_STATES, MODE_FLOWS = 0, 1, 2
 
 
-@njit(cache=True)
-def _node_states(m, u, vol_i, vol_f, sh_x, sh_y, bnd_f, R_gas, P, T):
+@njit(cache=True, error_model="numpy")
+def _compressor_flow(P_to, tab_x, tab_y, t, n):
+    return np.interp(P_to, tab_x[t, :n], tab_y[t, :n])
+
+
+@njit(cache=True, error_model="numpy")
+def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
+            tab_y, tab_n, R_gas, K, dy, yt, us, q, P, T, mode):
+    """MODE_ADVANCE: ``n_sub`` RK4 steps of H/n_sub [s] on ``yc`` in place (inputs linear from
+    ``u_n`` to ``u_np1``), then ``dy``, ``q``, ``P``, ``T`` at (yc, u_np1) (n_sub = 0: only
+    those, i.e. the RHS). MODE_STATES: only ``P``, ``T`` from the masses ``yc``, inputs
+    ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``."""
+    n_y = yc.shape[0]
     nv = vol_i.shape[0]
-    for i in range(nv):
-        V = _volume_of(i, u, vol_i, vol_f, sh_x, sh_y)
-        if m[i] <= 0.0:
-            P[i] = 0.0
-            T[i] = vol_f[i, 4]
-            continue
-        rho = m[i] / V
-        Pi = vol_f[i, 1] * (rho / vol_f[i, 2]) ** vol_f[i, 3]
-        P[i] = Pi
-        T[i] = Pi / (rho * R_gas)
-    for j in range(bnd_f.shape[0]):
-        P[nv + j] = bnd_f[j, 0]
-        T[nv + j] = bnd_f[j, 1]
+    nb = bnd_f.shape[0]
+    nl = link_i.shape[0]
+    nu = u_n.shape[0]
+    h = H / n_sub if n_sub > 0 else 0.0
+    for k in range(n_sub + 1):
+        last = k == n_sub
+        for st in range(1 if last else 4):
+            # stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1, and stage state
+            if last:
+                for j in range(nu):
+                    us[j] = u_np1[j]
+            else:
+                s_u = (k + (0.0 if st == 0 else (1.0 if st == 3 else 0.5))) / n_sub
+                for j in range(nu):
+                    us[j] = u_n[j] + s_u * (u_np1[j] - u_n[j])
+            if st == 0:
+                for i in range(n_y):
+                    yt[i] = yc[i]
+            elif st == 3:
+                for i in range(n_y):
+                    yt[i] = yc[i] + h * K[2, i]
+            else:
+                for i in range(n_y):
+                    yt[i] = yc[i] + 0.5 * h * K[st - 1, i]
+            # node states: polytropic volumes (paper eq. 5), then the boundaries
+            if mode != MODE_FLOWS:
+                for i in range(nv):
+                    V = vol_f[i, 0]
+                    if vol_i[i, 0] >= 0:
+                        V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2],
+                                            us[vol_i[i, 1]])
+                    if yt[i] <= 0.0:
+                        P[i] = 0.0
+                        T[i] = vol_f[i, 4]
+                    else:
+                        rho = yt[i] / V
+                        Pi = vol_f[i, 1] * (rho / vol_f[i, 2]) ** vol_f[i, 3]
+                        P[i] = Pi
+                        T[i] = Pi / (rho * R_gas)
+                for j in range(nb):
+                    P[nv + j] = bnd_f[j, 0]
+                    T[nv + j] = bnd_f[j, 1]
+            if mode == MODE_STATES:
+                return
+            # link flows and mass balance (MODE_FLOWS: flows only, dy untouched)
+            if mode != MODE_FLOWS:
+                for i in range(nv):
+                    dy[i] = 0.0
+            for l in range(nl):
+                kind = link_i[l, 0]
+                a = link_i[l, 1]
+                b = link_i[l, 2]
+                c = link_i[l, 3]
+                ql = 0.0
+                if kind == POWER_LAW:
+                    ql = power_law_mass_flow_c(P[a], P[b], link_f[l, 0], link_f[l, 1],
+                                               link_f[l, 2], link_f[l, D0])
+                elif kind == DPV:
+                    ql = dpv_mass_flow_c(P[a], P[b], link_f[l, 0], link_f[l, 1], link_f[l, 2],
+                                         link_f[l, 3], link_f[l, D0])
+                elif kind == LEVELLING_VALVE:
+                    t = link_i[l, 5]
+                    q_ref = lv_reference_flow_row(us[link_i[l, 4]], tab_x, tab_y, t, tab_n[t],
+                                                  link_f[l, 0])
+                    if q_ref != 0.0:
+                        ql = lv_scaled_flow_c(q_ref, P[a], T[a], P[b], T[b], P[c], T[c],
+                                              link_f[l, 8], link_f[l, 9], link_f[l, D0],
+                                              link_f[l, D0 + 1], link_f[l, D0 + 2],
+                                              link_f[l, D0 + 3], link_f[l, D0 + 4], link_f[l, 7])
+                elif kind == ISO6358:
+                    ql = iso6358_mass_flow(P[a], P[b], T[a], T[b], link_f[l, 0], link_f[l, 1],
+                                           link_f[l, 2], link_f[l, 3], link_f[l, 4],
+                                           link_f[l, 5], link_f[l, 6])
+                elif kind == NOZZLE:
+                    ql = isentropic_nozzle_mass_flow_c(P[a], P[b], T[a], T[b], link_f[l, 0],
+                                                       link_f[l, D0], link_f[l, D0 + 1],
+                                                       link_f[l, D0 + 2], link_f[l, D0 + 3],
+                                                       link_f[l, D0 + 4], link_f[l, 2])
+                elif kind == MASS_SOURCE:
+                    ql = link_f[l, 0] * us[link_i[l, 4]]
+                elif kind == COMPRESSOR:
+                    if P[b] < link_f[l, 0]:
+                        t = link_i[l, 5]
+                        ql = _compressor_flow(P[b], tab_x, tab_y, t, tab_n[t])
+                elif kind == PROP_VALVE:
+                    A_in, A_ex = spool_areas(us[link_i[l, 4]], link_f[l, 1], link_f[l, 2],
+                                             link_f[l, 3])
+                    if A_in > 0.0:
+                        ql += isentropic_nozzle_mass_flow_c(
+                            P[b], P[a], T[b], T[a], link_f[l, 0] * A_in, link_f[l, D0],
+                            link_f[l, D0 + 1], link_f[l, D0 + 2], link_f[l, D0 + 3],
+                            link_f[l, D0 + 4], link_f[l, 5])
+                    if A_ex > 0.0:
+                        ql -= isentropic_nozzle_mass_flow_c(
+                            P[a], P[c], T[a], T[c], link_f[l, 0] * A_ex, link_f[l, D0],
+                            link_f[l, D0 + 1], link_f[l, D0 + 2], link_f[l, D0 + 3],
+                            link_f[l, D0 + 4], link_f[l, 5])
+                q[l] = ql
+                if mode == MODE_FLOWS:
+                    continue
+                if c >= 0:
+                    # three-port: the input picks the open path; supply b -> a carries q,
+                    # exhaust a -> c carries -q (each may reverse with the pressures)
+                    if us[link_i[l, 4]] > 0.0:
+                        src, dst, mag = b, a, ql
+                        dy[nv + l] = ql
+                        dy[nv + nl + l] = 0.0
+                    else:
+                        src, dst, mag = a, c, -ql
+                        dy[nv + l] = 0.0
+                        dy[nv + nl + l] = -ql
+                else:
+                    src, dst, mag = a, b, ql  # signed: q > 0 from a to b
+                    dy[nv + l] = ql if ql > 0.0 else 0.0
+                    dy[nv + nl + l] = -ql if ql < 0.0 else 0.0
+                if src < nv:
+                    dy[src] -= mag
+                if dst < nv:
+                    dy[dst] += mag
+            if mode == MODE_FLOWS:
+                return
+            for i in range(n_y):
+                K[st, i] = dy[i]
+        if not last:
+            for i in range(n_y):
+                yc[i] = yc[i] + h / 6.0 * (K[0, i] + 2.0 * K[1, i] + 2.0 * K[2, i] + K[3, i])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _run_kernel(yc, H, n_sub, u_n, u_np1, net, dy, q, P, T, mode):
+    vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas = net
+    n_y = yc.shape[0]
+    K = np.empty((4, n_y))
+    yt = np.empty(n_y)
+    us = np.empty(u_n.shape[0])
+    _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
+            tab_y, tab_n, R_gas, K, dy, yt, us, q, P, T, mode)
+
+
+@njit(cache=True, error_model="numpy")
 def node_states(m, u, net, P, T):
     """Fill absolute pressures ``P`` [Pa] and temperatures ``T`` [K] of all nodes (volumes first,
     then boundaries) from masses ``m`` [kg] and inputs ``u``."""
-    _node_states(m, u, net[0], net[1], net[2], net[3], net[4], net[10], P, T)
+    nv = net[0].shape[0]
+    _run_kernel(m[:nv].copy(), 0.0, 0, u, u, net, np.empty(0), np.empty(0), P, T, MODE_STATES)
 
 
-@njit(cache=True)
-def _link_flow(l, P, T, u, link_i, link_f, tab_x, tab_y, tab_n, R_gas):
-    kind = link_i[l, 0]
-    a = link_i[l, 1]
-    b = link_i[l, 2]
-    c = link_i[l, 3]
-    if kind == POWER_LAW:
-        return power_law_mass_flow(P[a], P[b], link_f[l, 0], link_f[l, 1], link_f[l, 2])
-    if kind == DPV:
-        return dpv_mass_flow(P[a], P[b], link_f[l, 0], link_f[l, 1], link_f[l, 2],
-                             link_f[l, 3])
-    if kind == LEVELLING_VALVE:
-        t = link_i[l, 5]
-        q_ref = lv_reference_flow(u[link_i[l, 4]], tab_x[t], tab_y[t], tab_n[t], link_f[l, 0])
-        if q_ref == 0.0:
-            return 0.0
-        return lv_scaled_flow(q_ref, P[a], T[a], P[b], T[b], P[c], T[c], link_f[l, 8],
-                              link_f[l, 9], link_f[l, 6], R_gas, link_f[l, 7])
-    if kind == ISO6358:
-        return iso6358_mass_flow(P[a], P[b], T[a], T[b], link_f[l, 0], link_f[l, 1],
-                                 link_f[l, 2], link_f[l, 3], link_f[l, 4], link_f[l, 5],
-                                 link_f[l, 6])
-    if kind == NOZZLE:
-        return isentropic_nozzle_mass_flow(P[a], P[b], T[a], T[b], link_f[l, 0], link_f[l, 1],
-                                           R_gas, link_f[l, 2])
-    if kind == MASS_SOURCE:
-        return link_f[l, 0] * u[link_i[l, 4]]
-    if kind == COMPRESSOR:
-        if P[b] >= link_f[l, 0]:
-            return 0.0
-        t = link_i[l, 5]
-        n = tab_n[t]
-        return np.interp(P[b], tab_x[t, :n], tab_y[t, :n])
-    if kind == PROP_VALVE:
-        A_in, A_ex = spool_areas(u[link_i[l, 4]], link_f[l, 1], link_f[l, 2], link_f[l, 3])
-        q = 0.0
-        if A_in > 0.0:
-            q += isentropic_nozzle_mass_flow(P[b], P[a], T[b], T[a], link_f[l, 0] * A_in,
-                                             link_f[l, 4], R_gas, link_f[l, 5])
-        if A_ex > 0.0:
-            q -= isentropic_nozzle_mass_flow(P[a], P[c], T[a], T[c], link_f[l, 0] * A_ex,
-                                             link_f[l, 4], R_gas, link_f[l, 5])
-        return q
-    return 0.0
-
-
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def link_flow(l, P, T, u, net):
     """Mass flow [kg/s] of link ``l`` for node pressures ``P`` [Pa] and temperatures ``T`` [K]."""
-    return _link_flow(l, P, T, u, net[5], net[6], net[7], net[8], net[9], net[10])
+    nl = net[5].shape[0]
+    q = np.empty(nl)
+    _run_kernel(np.empty(0), 0.0, 0, u, u, net, np.empty(0), q, P, T, MODE_FLOWS)
+    return q[l]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def network_rhs(y, u, net, dy, q, P, T):
     """Right-hand side: fills ``dy`` (d/dt of the state [kg/s]) and link flows ``q`` [kg/s].
 
@@ -211,87 +322,25 @@ def network_rhs(y, u, net, dy, q, P, T):
     temperatures [K]). Three-port links (LV, proportional valve) have their supply path b -> a
     open when their input is > 0 and their exhaust path a -> c otherwise.
     """
-    vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas = net
-    nv = vol_i.shape[0]
-    nl = link_i.shape[0]
-    _node_states(y, u, vol_i, vol_f, sh_x, sh_y, bnd_f, R_gas, P, T)
-    for i in range(nv):
-        dy[i] = 0.0
-    for l in range(nl):
-        ql = _link_flow(l, P, T, u, link_i, link_f, tab_x, tab_y, tab_n, R_gas)
-        q[l] = ql
-        a = link_i[l, 1]
-        if link_i[l, 3] >= 0:
-            # three-port: the input picks the open path; supply b -> a carries q, exhaust
-            # a -> c carries -q (each may reverse with the pressures)
-            if u[link_i[l, 4]] > 0.0:
-                src, dst, mag = link_i[l, 2], a, ql
-                dy[nv + l] = ql
-                dy[nv + nl + l] = 0.0
-            else:
-                src, dst, mag = a, link_i[l, 3], -ql
-                dy[nv + l] = 0.0
-                dy[nv + nl + l] = -ql
-        else:
-            src, dst, mag = a, link_i[l, 2], ql  # signed: q > 0 from a to b
-            dy[nv + l] = ql if ql > 0.0 else 0.0
-            dy[nv + nl + l] = -ql if ql < 0.0 else 0.0
-        if src < nv:
-            dy[src] -= mag
-        if dst < nv:
-            dy[dst] += mag
+    _run_kernel(y, 0.0, 0, u, u, net, dy, q, P, T, MODE_ADVANCE)  # n_sub = 0: y unchanged
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def rk4_advance(y, H, n_sub, u_n, u_np1, net):
     """Advance state ``y`` over a macro step ``H`` [s] by ``n_sub`` RK4 steps of H/n_sub [s].
 
     The inputs are linear between ``u_n`` (at the start) and ``u_np1`` (at the end). Returns the
     new state and the link flows [kg/s] at the end of the step.
     """
-    n_y = y.shape[0]
-    nl = net[5].shape[0]
     nn = net[0].shape[0] + net[4].shape[0]
-    P = np.empty(nn)
-    T = np.empty(nn)
-    q = np.empty(nl)
-    k1 = np.empty(n_y)
-    k2 = np.empty(n_y)
-    k3 = np.empty(n_y)
-    k4 = np.empty(n_y)
-    yt = np.empty(n_y)
-    nu = u_n.shape[0]
-    ua = np.empty(nu)
-    um = np.empty(nu)
-    ub = np.empty(nu)
     yc = y.copy()
-    h = H / n_sub
-    for k in range(n_sub):
-        sa = k / n_sub
-        sm = (k + 0.5) / n_sub
-        sb = (k + 1.0) / n_sub
-        for j in range(nu):
-            du = u_np1[j] - u_n[j]
-            ua[j] = u_n[j] + sa * du
-            um[j] = u_n[j] + sm * du
-            ub[j] = u_n[j] + sb * du
-        network_rhs(yc, ua, net, k1, q, P, T)
-        for i in range(n_y):
-            yt[i] = yc[i] + 0.5 * h * k1[i]
-        network_rhs(yt, um, net, k2, q, P, T)
-        for i in range(n_y):
-            yt[i] = yc[i] + 0.5 * h * k2[i]
-        network_rhs(yt, um, net, k3, q, P, T)
-        for i in range(n_y):
-            yt[i] = yc[i] + h * k3[i]
-        network_rhs(yt, ub, net, k4, q, P, T)
-        for i in range(n_y):
-            yc[i] = yc[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    network_rhs(yc, u_np1, net, k1, q, P, T)
+    q = np.empty(net[5].shape[0])
+    _run_kernel(yc, H, n_sub, u_n, u_np1, net, np.empty(y.shape[0]), q, np.empty(nn),
+                np.empty(nn), MODE_ADVANCE)
     return yc, q
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _simulate(y0, t, U, h_a, net):
     n_t = t.shape[0]
     nv = net[0].shape[0]
@@ -321,6 +370,25 @@ def _simulate(y0, t, U, h_a, net):
         PP[n + 1] = P
         TT[n + 1] = T
     return Y, Q, PP, TT
+
+
+@njit(cache=True, error_model="numpy")
+def _band_slope(dP_lin, beta):
+    return dP_lin ** (beta - 1.0)
+
+
+def _derived_constants(kind: str, row: np.ndarray, R_gas: float) -> None:
+    """Store the per-link constants the kernels read from ``row[D0:]``: the linear-band slope
+    factor dP_lin^(beta-1) [Pa^(beta-1)] of power-law links and DPVs, the nozzle constants
+    (1/k, 2/(k+1), C1, C2, r_chk) of nozzle-law links (same expressions as the laws, so the kernels
+    give the results of the plain laws to the last bit)."""
+    if kind == "power_law":
+        row[D0] = _band_slope(row[2], row[1])
+    elif kind == "dpv":
+        row[D0] = _band_slope(row[3], row[2])
+    elif kind in ("levelling_valve", "nozzle", "proportional_valve"):
+        k = row[{"levelling_valve": 6, "nozzle": 1, "proportional_valve": 4}[kind]]
+        row[D0:D0 + 5] = nozzle_constants(k, R_gas)
 
 
 # --------------------------------------------------------------------------------------------
@@ -528,6 +596,7 @@ class PneumaticNetwork:
                 if not (link_f[l, 8] > 0.0 and link_f[l, 9] > 0.0):
                     raise ParameterError(where, lk.name, "reference pressures must have "
                                          "P_sup_up > P_sup_dn and P_ex_up > P_ex_dn")
+            _derived_constants(lk.kind, link_f[l], self.R_gas)
             if lk.kind in TABLE_KINDS:
                 if lk.table is None:
                     raise ParameterError(where, lk.name, f"{lk.kind} needs a table ({w})")
@@ -562,7 +631,10 @@ class PneumaticNetwork:
         """Current volume [m^3] of volume node ``name`` at inputs ``u``."""
         i = self.node_index[name]
         vol_i, vol_f, sh_x, sh_y = self.arrays[:4]
-        return float(_volume_of(i, np.asarray(u, float), vol_i, vol_f, sh_x, sh_y))
+        if vol_i[i, 0] < 0:
+            return float(vol_f[i, 0])
+        x = float(np.asarray(u, float)[vol_i[i, 1]])
+        return float(shape_value_row(int(vol_i[i, 0]), sh_x, sh_y, i, int(vol_i[i, 2]), x))
 
     def initial_state(
         self, pressures: Mapping[str, float] | None = None, u: np.ndarray | None = None

@@ -48,11 +48,15 @@ __all__ = [
     "nozzle_critical_ratio",
     "nozzle_flow_function",
     "isentropic_nozzle_mass_flow",
+    "isentropic_nozzle_mass_flow_c",
+    "nozzle_constants",
+    "nozzle_flow_function_c",
     "power_law_mass_flow",
+    "power_law_mass_flow_c",
 ]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def power_law_mass_flow(P_1: float, P_2: float, R: float, beta: float, dP_lin: float) -> float:
     """Power-law orifice, paper eq. 7: R q = sign(dP) |dP|^beta, dP = P_1 - P_2.
 
@@ -75,17 +79,27 @@ def power_law_mass_flow(P_1: float, P_2: float, R: float, beta: float, dP_lin: f
     float
         Mass flow from port 1 to port 2 [kg/s].
     """
+    return power_law_mass_flow_c(P_1, P_2, R, beta, dP_lin, dP_lin ** (beta - 1.0))
+
+
+@njit(cache=True, error_model="numpy")
+def power_law_mass_flow_c(
+    P_1: float, P_2: float, R: float, beta: float, dP_lin: float, s_lin: float
+) -> float:
+    """:func:`power_law_mass_flow` [kg/s] with the band slope factor ``s_lin`` = dP_lin^(beta-1)
+    [Pa^(beta-1)] precomputed (compiled networks store it per link); ``P_1``, ``P_2``,
+    ``dP_lin`` [Pa], ``R`` [Pa^beta s/kg], ``beta`` [-]."""
     dP = P_1 - P_2
     a = abs(dP)
     if a < dP_lin:
-        return dP * dP_lin ** (beta - 1.0) / R
+        return dP * s_lin / R
     if dP == 0.0:
         return 0.0
     q = (math.sqrt(a) if beta == 0.5 else a**beta) / R
     return q if dP > 0.0 else -q
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def iso6358_subsonic_factor(r: float, b: float, beta_lam: float, m_sub: float) -> float:
     """Flow factor phi(r) = q / (C rho_ref P_up sqrt(T_ref/T_up)) [-] of ISO 6358 (thesis 24-25).
 
@@ -103,7 +117,7 @@ def iso6358_subsonic_factor(r: float, b: float, beta_lam: float, m_sub: float) -
     return phi_lam * (1.0 - r) / (1.0 - beta_lam)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def iso6358_mass_flow(
     P_1: float,
     P_2: float,
@@ -159,13 +173,13 @@ def iso6358_mass_flow(
     return sgn * C * rho_ref * P_u * math.sqrt(T_ref / T_u) * phi
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nozzle_critical_ratio(k: float) -> float:
     """Critical pressure ratio P_cr = (2/(k+1))^(k/(k-1)) [-] for ratio of specific heats ``k``."""
     return (2.0 / (k + 1.0)) ** (k / (k - 1.0))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def nozzle_flow_function(r: float, k: float, R_gas: float, r_lin: float) -> float:
     """Flow function psi(r) [sqrt(kg K/J)] of the isentropic nozzle (thesis eq. 54).
 
@@ -174,21 +188,47 @@ def nozzle_flow_function(r: float, k: float, R_gas: float, r_lin: float) -> floa
     with it psi is continuous at P_cr). For r > ``r_lin`` [-] psi is the straight line to
     psi(1) = 0, which keeps the flow Lipschitz at zero pressure difference (r_lin >= 1: off).
     """
+    inv_k, crit, C1, C2, r_chk = nozzle_constants(k, R_gas)
+    return nozzle_flow_function_c(r, inv_k, crit, C1, C2, r_chk, r_lin)
+
+
+@njit(cache=True, error_model="numpy")
+def nozzle_constants(k: float, R_gas: float) -> tuple[float, float, float, float, float]:
+    """Constants of the nozzle flow function for ``k`` [-] and ``R_gas`` [J/(kg K)]:
+    (1/k [-], 2/(k+1) [-], C1 [sqrt(kg K/J)], C2 [sqrt(kg K/J)]) of thesis eq. 54, and
+    r_chk = 0.999 P_cr [-]: pressure ratios below it are choked beyond any rounding doubt, so
+    the flow function skips its power there (same result as the full test)."""
+    inv_k = 1.0 / k
+    crit = 2.0 / (k + 1.0)
+    C1 = math.sqrt(k / R_gas * (2.0 / (k + 1.0)) ** ((k + 1.0) / (k - 1.0)))
+    C2 = math.sqrt(2.0 * k / (R_gas * (k - 1.0)))
+    r_chk = 0.999 * crit ** (k / (k - 1.0))
+    return inv_k, crit, C1, C2, r_chk
+
+
+@njit(cache=True, error_model="numpy")
+def nozzle_flow_function_c(
+    r: float, inv_k: float, crit: float, C1: float, C2: float, r_chk: float, r_lin: float
+) -> float:
+    """:func:`nozzle_flow_function` [sqrt(kg K/J)] with the constants of
+    :func:`nozzle_constants` precomputed (``inv_k``, ``crit``, ``r_chk`` [-], ``C1``, ``C2``
+    [sqrt(kg K/J)]); ``r``, ``r_lin`` [-]."""
     scale = 1.0
     if r > r_lin:  # straight line from psi(r_lin) to psi(1) = 0
         scale = (1.0 - r) / (1.0 - r_lin)
         r = r_lin
     if r >= 1.0:
         return 0.0
-    r_1k = r ** (1.0 / k) if r > 0.0 else 0.0
+    if r <= r_chk:  # surely choked: the test below would say so too
+        return scale * C1
+    r_1k = r**inv_k if r > 0.0 else 0.0
     # r <= P_cr  <=>  r^((k-1)/k) = r / r^(1/k) <= 2/(k+1)  (no second power needed)
-    if r <= 0.0 or r / r_1k <= 2.0 / (k + 1.0):
-        return scale * math.sqrt(k / R_gas * (2.0 / (k + 1.0)) ** ((k + 1.0) / (k - 1.0)))
-    C2 = math.sqrt(2.0 * k / (R_gas * (k - 1.0)))
+    if r <= 0.0 or r / r_1k <= crit:
+        return scale * C1
     return scale * C2 * r_1k * math.sqrt(1.0 - r / r_1k)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def isentropic_nozzle_mass_flow(
     P_1: float, P_2: float, T_1: float, T_2: float, CfA: float, k: float, R_gas: float, r_lin: float
 ) -> float:
@@ -214,11 +254,26 @@ def isentropic_nozzle_mass_flow(
     float
         Mass flow from port 1 to port 2 [kg/s].
     """
+    inv_k, crit, C1, C2, r_chk = nozzle_constants(k, R_gas)
+    return isentropic_nozzle_mass_flow_c(P_1, P_2, T_1, T_2, CfA, inv_k, crit, C1, C2, r_chk,
+                                         r_lin)
+
+
+@njit(cache=True, error_model="numpy")
+def isentropic_nozzle_mass_flow_c(
+    P_1: float, P_2: float, T_1: float, T_2: float, CfA: float,
+    inv_k: float, crit: float, C1: float, C2: float, r_chk: float, r_lin: float,
+) -> float:
+    """:func:`isentropic_nozzle_mass_flow` [kg/s] with the constants of :func:`nozzle_constants`
+    precomputed; ``P_1``, ``P_2`` [Pa], ``T_1``, ``T_2`` [K], ``CfA`` [m^2], ``inv_k``,
+    ``crit``, ``r_chk``, ``r_lin`` [-], ``C1``, ``C2`` [sqrt(kg K/J)]."""
     if P_1 >= P_2:
         if P_1 <= 0.0:
             return 0.0
-        return CfA * P_1 / math.sqrt(T_1) * nozzle_flow_function(P_2 / P_1, k, R_gas, r_lin)
-    return -CfA * P_2 / math.sqrt(T_2) * nozzle_flow_function(P_1 / P_2, k, R_gas, r_lin)
+        return CfA * P_1 / math.sqrt(T_1) * nozzle_flow_function_c(P_2 / P_1, inv_k, crit, C1,
+                                                                    C2, r_chk, r_lin)
+    return -CfA * P_2 / math.sqrt(T_2) * nozzle_flow_function_c(P_1 / P_2, inv_k, crit, C1, C2,
+                                                                 r_chk, r_lin)
 
 
 def beater_conductance(d: float) -> float:

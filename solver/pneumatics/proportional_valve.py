@@ -36,7 +36,7 @@ from numba import njit
 __all__ = ["circular_segment_area", "spool_areas", "spool_acceleration", "spool_static_position"]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def circular_segment_area(d: float, R_h: float) -> float:
     """Area [m^2] of a circle of radius ``R_h`` [m] beyond a chord at signed distance ``d`` [m]
     from its centre: R^2 acos(d/R) - d sqrt(R^2 - d^2); 0 for d >= R, pi R^2 for d <= -R."""
@@ -47,7 +47,7 @@ def circular_segment_area(d: float, R_h: float) -> float:
     return R_h * R_h * math.acos(d / R_h) - d * math.sqrt(R_h * R_h - d * d)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def spool_areas(x_s: float, R_h: float, p_w: float, n_h: float) -> tuple[float, float]:
     """(A_in, A_ex) [m^2] at spool position ``x_s`` [m] (eq. 52-53); ``R_h``, ``p_w`` [m],
     ``n_h`` [-]. Both paths are closed while |x_s| <= p_w - R_h."""
@@ -56,7 +56,7 @@ def spool_areas(x_s: float, R_h: float, p_w: float, n_h: float) -> tuple[float, 
     return A_in, A_ex
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def spool_acceleration(
     x_s: float, v_s: float, i_c: float, M_s: float, c_s: float, k_s: float, K_fc: float
 ) -> float:
@@ -65,7 +65,7 @@ def spool_acceleration(
     return (K_fc * i_c - c_s * v_s - 2.0 * k_s * x_s) / M_s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def spool_static_position(i_c: float, k_s: float, K_fc: float) -> float:
     """Steady spool position K_fc i_c / (2 k_s) [m] for current ``i_c`` [A]."""
     return K_fc * i_c / (2.0 * k_s)
