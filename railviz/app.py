@@ -187,6 +187,8 @@ class RailvizApp:
         self._play.set()
         self.worker.stop()
         self._animator.join(5.0)
+        if "viewer" in self._rerun:
+            self._rerun["viewer"].stop()
         for w in self._rerun.get("writers", []):
             try:
                 w.close()
@@ -483,7 +485,9 @@ class RailvizApp:
             grpc = rr.GrpcServerSink(bind_ip="127.0.0.1", port=grpc_port)
             self._rerun.update(grpc=grpc, web_port=web_port, writers=[],
                                uri=f"rerun+http://127.0.0.1:{grpc_port}/proxy")
-            rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=self._rerun["uri"])
+            from railviz.rerun_log import WebViewer  # on 127.0.0.1 (serve_web_viewer binds 0.0.0.0)
+
+            self._rerun["viewer"] = WebViewer(self._rerun["uri"], web_port)
         w = RecordingWriter(grpc=self._rerun["grpc"])
         w.send(sol)
         w.rec.flush()

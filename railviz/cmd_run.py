@@ -35,8 +35,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", choices=("quasi-static", "dynamic"), default="quasi-static")
     p.add_argument("--rrd", action="store_true", help="also write recording.rrd (Rerun)")
     p.add_argument("--rerun-serve", nargs="?", const=9876, type=int, metavar="PORT",
-                   help="stream live to a Rerun gRPC server on 127.0.0.1:PORT and serve the web viewer")
-    p.add_argument("--rerun-connect", metavar="URL", help="push live to a running Rerun viewer")
+                   help="stream live to a Rerun gRPC server on 127.0.0.1:PORT (default 9876, 0 = "
+                   "free port) and serve the Rerun web viewer on 127.0.0.1 (URL printed)")
+    p.add_argument("--rerun-web-port", type=int, default=9090, metavar="PORT",
+                   help="port of the web viewer served with --rerun-serve (default 9090, 0 = free)")
+    p.add_argument("--rerun-linger", type=float, default=1.0, metavar="SECONDS",
+                   help="with --rerun-serve: keep serving this long after the run so that viewers "
+                   "receive everything (default 1 s; Ctrl-C ends it early)")
+    p.add_argument("--rerun-connect", metavar="URL",
+                   help="push live to a running Rerun viewer, e.g. rerun+http://127.0.0.1:9876/proxy")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=run)
@@ -65,14 +72,14 @@ def run(args: argparse.Namespace) -> int:
         from solver.errors import RailvizError
 
         raise RailvizError(f"--out {out}: folder exists and is not empty (choose another)")
+    live = None  # before the partial folder exists: a busy port leaves nothing behind
+    if args.rerun_serve is not None or args.rerun_connect:
+        live = _live_writer(args, sc.decimate_rrd)
+
     tmp = out.with_name(f".{out.name}.partial{os.getpid()}")
     if tmp.exists():
         shutil.rmtree(tmp)
     tmp.mkdir(parents=True)
-
-    live = None
-    if args.rerun_serve is not None or args.rerun_connect:
-        live = _live_writer(args, tmp)
 
     bar = tqdm(total=1000, desc=sc.name[:40], unit="‰", disable=args.quiet, leave=False)
 
@@ -80,7 +87,7 @@ def run(args: argparse.Namespace) -> int:
         bar.n = int(1000 * min(max(frac, 0.0), 1.0))
         bar.refresh()
         if live is not None and block is not None and len(block):
-            live.send(block)
+            live.push(block)
 
     t0 = time.perf_counter()
     try:
@@ -88,6 +95,8 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     wall = time.perf_counter() - t0
+    if live is not None:
+        live.flush()  # the last rows go out now, before the files are written
     sol.meta.update({"scenario": sc.name, "scenario_file": str(args.scenario),
                      "scenario_text": sc.text, "overrides": {k: str(v) for k, v in overrides.items()},
                      "method": args.method, "wall_time_s": wall})
@@ -104,15 +113,17 @@ def run(args: argparse.Namespace) -> int:
             from railviz.rerun_log import write_rrd
 
             write_rrd(sol, tmp / "recording.rrd", decimate=sc.decimate_rrd)
-        if live is not None:
-            live.close()
         out.parent.mkdir(parents=True, exist_ok=True)
         if out.exists():
             out.rmdir()
         os.replace(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
+        if live is not None:
+            live.close()
         raise
+    if live is not None:
+        live.close()  # flush, linger for connected viewers, stop the server and the web viewer
     print(f"{sc.name}: {len(sol)} steps in {wall:.2f} s, status {sol.meta.get('status')}")
     _print_summary(figs)
     print(f"wrote {out}/")
@@ -131,16 +142,20 @@ def _print_summary(f: dict[str, Any]) -> None:
         print(f"  LV{j}: supplied {1e3 * m['supplied_kg']:.2f} g, exhausted {1e3 * m['exhausted_kg']:.2f} g")
 
 
-def _live_writer(args: argparse.Namespace, folder: Path):
-    import rerun as rr
+def _live_writer(args: argparse.Namespace, decimate: int = 1):
+    """The live stream of ``--rerun-serve`` / ``--rerun-connect`` (blocks come from progress).
 
-    from railviz.rerun_log import RecordingWriter
+    Everything listens on 127.0.0.1 only: the gRPC server sink and the web viewer (served by
+    the wheel's rerun CLI, since ``rr.serve_web_viewer`` in 0.41 cannot bind to loopback).
+    """
+    from railviz.rerun_log import LiveStream
 
-    grpc = None
-    if args.rerun_serve is not None:
-        grpc = rr.GrpcServerSink(bind_ip="127.0.0.1", port=args.rerun_serve)
-    w = RecordingWriter(None, grpc=grpc, connect_url=args.rerun_connect)
-    if grpc is not None:
-        uri = f"rerun+http://127.0.0.1:{args.rerun_serve}/proxy"
-        print(f"Rerun gRPC stream on {uri}")
-    return w
+    live = LiveStream(args.rerun_serve, web_port=args.rerun_web_port,
+                      connect_url=args.rerun_connect, decimate=decimate,
+                      linger=max(0.0, args.rerun_linger))
+    if live.grpc_uri:
+        print(f"Rerun gRPC stream on {live.grpc_uri}", flush=True)
+        print(f"Rerun web viewer: {live.url}", flush=True)
+    if args.rerun_connect:
+        print(f"Rerun: pushing to {args.rerun_connect}", flush=True)
+    return live

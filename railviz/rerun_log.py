@@ -8,11 +8,28 @@ absolute), exactly as in the Solution and in Parquet, so ``rrd2parquet`` gives b
 numbers. Body poses (``<body>.pos_*``, ``<body>.quat_*``) become transforms of
 ``/world/vehicle/<body>``. Timelines: ``sim_time`` (duration [s]) and ``distance_mm`` (integer
 sequence, s in millimetres). All logging is columnar (``send_columns``).
+
+Live viewing (``railviz run --rerun-serve``): :class:`LiveStream` streams the blocks of a run to
+a gRPC server sink bound to 127.0.0.1 and serves the Rerun web viewer of the installed wheel on
+127.0.0.1. ``rr.serve_web_viewer`` (rerun-sdk 0.41) takes no bind address and listens on
+0.0.0.0, so the viewer is served by the wheel's own ``rerun`` CLI binary
+(``rerun --serve-web --bind 127.0.0.1 --web-viewer-port P URL``), which only hosts the viewer's
+HTML/JS/Wasm there (no gRPC server, no native window, no browser opened).
 """
 
 from __future__ import annotations
 
+import atexit
+import contextlib
+import os
 import re
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+import urllib.parse
 import uuid
 from collections import defaultdict
 from pathlib import Path
@@ -23,6 +40,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from solver import CHANNELS, Solution
+from solver.errors import RailvizError
 
 BODIES = ("carbody", "bogie1", "bogie2", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
 _POSE = re.compile(r"\.(pos|quat)_[wxyz]$")
@@ -57,17 +75,22 @@ def series_name(name: str) -> str:
 
 def blueprint(sol: Solution | None = None) -> rrb.Blueprint:
     """3-D view beside plots of wheel loads, pressures and valve flows; time panel on sim_time."""
-    plots = [
-        rrb.TimeSeriesView(origin="/signals/wheel/q", name="Wheel loads Q [N]"),
-        rrb.TimeSeriesView(origin="/signals/wheel/y", name="Lateral forces Y [N]"),
-        rrb.TimeSeriesView(origin="/signals/spring/p_a", name="Air spring pressure [Pa abs]"),
-        rrb.TimeSeriesView(origin="/signals/spring/p_b", name="Reservoir pressure [Pa abs]"),
-        rrb.TimeSeriesView(origin="/signals/lv/mdot", name="LV mass flow [kg/s]"),
-        rrb.TimeSeriesView(origin="/signals/lv/theta", name="LV lever angle [rad]"),
-    ]
+    whole_run = rrb.TimeAxis(view_range=rr.TimeRange(start=rr.TimeRangeBoundary.infinite(),
+                                                     end=rr.TimeRangeBoundary.infinite()))
+    panels = [("/signals/wheel/q", "Wheel loads Q [N]"), ("/signals/wheel/y", "Lateral forces Y [N]"),
+              ("/signals/spring/p_a", "Air spring pressure [Pa abs]"),
+              ("/signals/spring/p_b", "Reservoir pressure [Pa abs]"),
+              ("/signals/lv/mdot", "LV mass flow [kg/s]"), ("/signals/lv/theta", "LV lever angle [rad]")]
+    plots = [rrb.TimeSeriesView(origin=o, name=n, axis_x=whole_run) for o, n in panels]
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin="/world", name="Vehicle"),
+            rrb.Spatial3DView(
+                origin="/world", name="Vehicle",
+                # camera behind and above the vehicle, following the carbody along the track
+                eye_controls=rrb.EyeControls3D(position=(-28.0, -22.0, 14.0), look_target=(0.0, 0.0, 1.0),
+                                               eye_up=(0.0, 0.0, 1.0),
+                                               tracking_entity="/world/vehicle/carbody/shape"),
+            ),
             rrb.Grid(*plots),
             column_shares=[2, 3],
         ),
@@ -89,17 +112,26 @@ class RecordingWriter:
         Push to a viewer that is already running (``rerun+http://127.0.0.1:9876/proxy``).
     decimate : int
         Keep every ``decimate``-th row in the recording (Parquet is never decimated).
+    block_rows : int
+        :meth:`push` collects blocks until this many rows [-] are waiting ...
+    block_seconds : float
+        ... or this long [s] has passed since the last send, then sends them in one go.
     """
 
     def __init__(self, path: str | Path | None = None, *, grpc: Any = None,
                  connect_url: str | None = None, decimate: int = 1, strict: bool = False,
-                 recording_id: str | None = None) -> None:
+                 recording_id: str | None = None, block_rows: int = 1000,
+                 block_seconds: float = 0.5) -> None:
         self.rec = rr.RecordingStream("railviz", recording_id=recording_id or str(uuid.uuid4()))
         self.path = Path(path) if path else None
         self.decimate = max(1, int(decimate))
         self.strict = strict
+        self.block_rows = max(1, int(block_rows))
+        self.block_seconds = float(block_seconds)
         self._row = 0
         self._static_done = False
+        self._pending: list[Solution] = []
+        self._last_send = time.monotonic()
         sinks = []
         if self.path:
             self.path.parent.mkdir(parents=True, exist_ok=True)
@@ -172,9 +204,34 @@ class RecordingWriter:
                 columns=rr.Transform3D.columns(translation=pos, quaternion=quat), strict=self.strict,
             )
 
+    def push(self, block: Solution) -> None:
+        """Queue the next block of a running solve; send when enough rows or time have gathered.
+
+        The solver reports blocks of ~50 steps; Rerun wants ~1000 rows per columnar send, so
+        blocks are joined here (the rows reach the viewer at most ``block_seconds`` late).
+        """
+        if block is None or len(block) == 0:
+            return
+        self._pending.append(block)
+        waiting = sum(len(b) for b in self._pending)
+        if waiting >= self.block_rows or time.monotonic() - self._last_send >= self.block_seconds:
+            self.send_pending()
+
+    def send_pending(self) -> None:
+        """Send the queued blocks now."""
+        if self._pending:
+            parts, self._pending = self._pending, []
+            self.send(parts[0] if len(parts) == 1 else Solution.concatenate(parts))
+        self._last_send = time.monotonic()
+
+    def flush(self) -> None:
+        """Send what is queued and wait until every sink has taken it."""
+        self.send_pending()
+        self.rec.flush()
+
     def close(self) -> None:
         """Flush and write the footer."""
-        self.rec.flush()
+        self.flush()
         self.rec.disconnect()
 
 
@@ -246,3 +303,249 @@ def read_rrd(path: str | Path) -> Solution:
         for j, comp in enumerate(("pos_x", "pos_y", "pos_z", "quat_w", "quat_x", "quat_y", "quat_z")):
             data[f"{body}.{comp}"] = arr[:, j]
     return Solution(data)
+
+
+# -- live viewing: gRPC sink and web viewer on loopback ---------------------------------------
+LOOPBACK = "127.0.0.1"
+
+
+def free_port(host: str = LOOPBACK) -> int:
+    """A TCP port that is free on ``host`` right now (asked from the OS)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind((host, 0))
+        return int(s.getsockname()[1])
+
+
+def check_port_free(port: int, what: str, host: str = LOOPBACK) -> None:
+    """Raise RailvizError when ``host:port`` is taken (Rerun would only log the failure)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        try:
+            s.bind((host, int(port)))
+        except OSError as exc:
+            raise RailvizError(f"{what}: port {port} on {host} is not available ({exc.strerror}); "
+                               "choose another port (0 picks a free one)") from None
+
+
+def rerun_cli_path() -> Path:
+    """The ``rerun`` binary shipped in the rerun-sdk wheel (package ``rerun_cli``)."""
+    env = os.environ.get("RERUN_CLI_PATH")
+    if env:
+        return Path(env)
+    try:
+        import rerun_cli
+    except ImportError:
+        raise RailvizError("the Rerun web viewer needs the rerun CLI of the rerun-sdk wheel "
+                           "(package rerun_cli), which is not installed") from None
+    exe = Path(rerun_cli.__file__).parent / ("rerun.exe" if sys.platform.startswith("win") else "rerun")
+    if not exe.is_file():
+        raise RailvizError(f"the rerun CLI binary is missing from the rerun-sdk wheel ({exe})")
+    return exe
+
+
+def grpc_uri(port: int, host: str = LOOPBACK) -> str:
+    """Proxy URI of a Rerun gRPC server (``rerun+http://HOST:PORT/proxy``)."""
+    return f"rerun+http://{host}:{port}/proxy"
+
+
+def _parent_death_signal():
+    """A pre-exec hook making a child process get SIGTERM when we die (Linux), else None."""
+    if not sys.platform.startswith("linux"):
+        return None
+    try:
+        import ctypes
+
+        prctl = ctypes.CDLL("libc.so.6", use_errno=True).prctl  # loaded before the fork
+    except (OSError, AttributeError):
+        return None
+
+    def hook() -> None:  # pragma: no cover - runs in the child between fork and exec
+        prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+
+    return hook
+
+
+class WebViewer:
+    """The Rerun web viewer of the installed wheel, served on 127.0.0.1 by its ``rerun`` CLI.
+
+    Parameters
+    ----------
+    connect_to : str
+        gRPC URI the viewer page connects to (``rerun+http://127.0.0.1:PORT/proxy``).
+    web_port : int
+        HTTP port [-] on 127.0.0.1; 0 picks a free one.
+    timeout : float
+        How long [s] to wait for the viewer's HTTP port to answer.
+    """
+
+    def __init__(self, connect_to: str, web_port: int = 0, timeout: float = 15.0) -> None:
+        self.connect_to = connect_to
+        self.port = int(web_port) or free_port()
+        check_port_free(self.port, "Rerun web viewer")
+        self._log = tempfile.TemporaryFile()
+        cmd = [str(rerun_cli_path()), "--serve-web", "--bind", LOOPBACK,
+               "--web-viewer-port", str(self.port), connect_to]
+        self.proc = subprocess.Popen(
+            cmd, stdin=subprocess.DEVNULL, stdout=self._log, stderr=subprocess.STDOUT,
+            preexec_fn=_parent_death_signal(),
+        )
+        atexit.register(self.stop)
+        end = time.monotonic() + timeout
+        while True:
+            if self.proc.poll() is not None:
+                raise RailvizError(f"the Rerun web viewer did not start on {LOOPBACK}:{self.port}: "
+                                   f"{self._tail()}")
+            with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+                s.settimeout(0.2)
+                if s.connect_ex((LOOPBACK, self.port)) == 0:
+                    break
+            if time.monotonic() > end:
+                self.stop()
+                raise RailvizError(f"the Rerun web viewer did not answer on {LOOPBACK}:{self.port} "
+                                   f"within {timeout:.0f} s")
+            time.sleep(0.05)
+
+    @property
+    def url(self) -> str:
+        """Page that opens the viewer connected to ``connect_to``."""
+        return f"http://{LOOPBACK}:{self.port}/?url={urllib.parse.quote(self.connect_to, safe='')}"
+
+    def _tail(self) -> str:
+        self._log.seek(0)
+        return self._log.read().decode(errors="replace").strip()[-600:]
+
+    def stop(self) -> None:
+        """End the viewer process (idempotent)."""
+        if self.proc.poll() is None:
+            self.proc.terminate()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(timeout=5)
+        with contextlib.suppress(Exception):
+            atexit.unregister(self.stop)
+        self._log.close()
+
+
+class LiveStream:
+    """Stream a run while it is solved: gRPC server sink and/or push to a running viewer.
+
+    Parameters
+    ----------
+    serve_port : int, optional
+        Host a gRPC server on 127.0.0.1:serve_port (0 picks a free port) and serve the web viewer.
+    web_port : int
+        HTTP port [-] of the web viewer on 127.0.0.1 (0 picks a free port).
+    connect_url : str, optional
+        Also push to a viewer that is already running.
+    decimate : int
+        Keep every ``decimate``-th row [-].
+    linger : float
+        After the last row, keep the server up this long [s] so that connected viewers receive
+        everything (the server also replays the whole recording to viewers joining late).
+    web_viewer : bool
+        Serve the web viewer (the gRPC server alone when False).
+    """
+
+    def __init__(self, serve_port: int | None = None, *, web_port: int = 0,
+                 connect_url: str | None = None, decimate: int = 1, linger: float = 1.0,
+                 web_viewer: bool = True, strict: bool = False) -> None:
+        self.grpc_uri: str | None = None
+        self.viewer: WebViewer | None = None
+        self.linger = float(linger)
+        grpc = None
+        if serve_port is not None:
+            port = int(serve_port) or free_port()
+            check_port_free(port, "Rerun gRPC server")
+            if web_viewer and web_port:
+                check_port_free(web_port, "Rerun web viewer")
+            grpc = rr.GrpcServerSink(bind_ip=LOOPBACK, port=port)
+            self.grpc_uri = grpc_uri(port)
+        self.writer = RecordingWriter(None, grpc=grpc, connect_url=connect_url, decimate=decimate,
+                                      strict=strict)
+        if grpc is not None and web_viewer:
+            try:
+                self.viewer = WebViewer(self.grpc_uri, web_port)
+            except BaseException:
+                self.writer.close()
+                raise
+        self._closed = False
+
+    @property
+    def url(self) -> str | None:
+        """Web viewer page (None without ``serve_port``)."""
+        return self.viewer.url if self.viewer else None
+
+    def push(self, block: Solution) -> None:
+        """Next block of rows from the solver's progress callback."""
+        self.writer.push(block)
+
+    send = push
+
+    def flush(self) -> None:
+        """Send the queued rows now and wait until the sinks have them."""
+        try:
+            self.writer.flush()
+        except RuntimeError as exc:  # a live sink that failed must not cost the run its files
+            print(f"railviz: Rerun live stream failed: {exc}", file=sys.stderr)
+
+    def close(self) -> None:
+        """Flush, linger for connected viewers, then stop the server and the web viewer."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
+            self.flush()
+            if self.grpc_uri and self.linger > 0:
+                with contextlib.suppress(KeyboardInterrupt):  # Ctrl-C ends the linger early
+                    time.sleep(self.linger)
+            try:
+                self.writer.rec.disconnect()
+            except RuntimeError as exc:
+                print(f"railviz: Rerun live stream failed: {exc}", file=sys.stderr)
+        finally:
+            if self.viewer is not None:
+                self.viewer.stop()
+
+
+# -- benchmark ----------------------------------------------------------------------------------
+def bench(scenario_path: str | Path, decimate: int | None = None) -> dict[str, float]:
+    """Print the time to write the ``.rrd`` of a run beside its solve time (never asserted).
+
+    Parameters
+    ----------
+    scenario_path : str or Path
+        Scenario file, e.g. ``sample_tracks/long_route_20km.toml``.
+    decimate : int, optional
+        Decimation of the recording [-]; default: the scenario's ``output.decimate_rrd``.
+
+    Returns
+    -------
+    dict
+        ``steps`` [-], ``solve_s`` [s], ``rrd_s`` [s] (first write in the process, Rerun's
+        start-up included), ``rrd_warm_s`` [s] (the same write again), ``rrd_mb`` [MB],
+        ``ratio`` [-] (rrd_s / solve_s).
+    """
+    from solver import load_scenario, simulate
+
+    sc = load_scenario(Path(scenario_path))
+    dec = sc.decimate_rrd if decimate is None else int(decimate)
+    t0 = time.perf_counter()
+    sol = simulate(sc)
+    solve = time.perf_counter() - t0
+    with tempfile.TemporaryDirectory() as td:
+        t0 = time.perf_counter()
+        p = write_rrd(sol, Path(td) / "r.rrd", decimate=dec)
+        rrd = time.perf_counter() - t0  # first recording of the process: includes Rerun's start-up
+        size = p.stat().st_size / 1e6
+        t0 = time.perf_counter()
+        write_rrd(sol, Path(td) / "again.rrd", decimate=dec)
+        warm = time.perf_counter() - t0
+    out = {"steps": float(len(sol)), "solve_s": solve, "rrd_s": rrd, "rrd_warm_s": warm,
+           "rrd_mb": size, "ratio": rrd / solve}
+    print(f"{sc.name}: {len(sol)} vehicle steps, {len(sol.names)} channels, decimate {dec}")
+    print(f"  solve                 {solve:8.2f} s")
+    print(f"  write .rrd (first)    {rrd:8.3f} s  {100 * rrd / solve:5.1f} % of the solve "
+          f"(target < 10 %), {size:.1f} MB")
+    print(f"  write .rrd (again)    {warm:8.3f} s  {100 * warm / solve:5.1f} %")
+    return out
