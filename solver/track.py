@@ -58,6 +58,19 @@ ELEMENT_TYPES = ("tangent", "transition", "curve")
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 
 
+def track_rotation(psi: Any, phi: Any) -> np.ndarray:
+    """Track-frame rotation R = Rz(psi_t) Rx(-phi_t), shape (..., 3, 3), for heading psi_t [rad]
+    and cant angle phi_t [rad]; columns are the frame's x, y, z axes in global coordinates."""
+    psi, phi = np.broadcast_arrays(np.asarray(psi, dtype=float), np.asarray(phi, dtype=float))
+    cp, sp = np.cos(psi), np.sin(psi)
+    cf, sf = np.cos(phi), np.sin(phi)
+    R = np.zeros(psi.shape + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = cp, -sp * cf, -sp * sf
+    R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = sp, cp * cf, cp * sf
+    R[..., 2, 1], R[..., 2, 2] = -sf, cf
+    return R
+
+
 def default_contact_distance(gauge: float) -> float:
     """Distance between the rail contact lines G_c [m] for a track gauge [m].
 
@@ -238,16 +251,8 @@ class Track:
         rail level (z = 0; no vertical alignment).
         """
         x, y = self.position(s)
-        psi = self.heading(s)
-        phi = self.cant_angle(s)
         origin = np.stack([x, y, np.zeros_like(x)], axis=-1)
-        cp, sp = np.cos(psi), np.sin(psi)
-        cf, sf = np.cos(phi), np.sin(phi)
-        R = np.empty(x.shape + (3, 3))
-        R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = cp, -sp * cf, -sp * sf
-        R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = sp, cp * cf, cp * sf
-        R[..., 2, 0], R[..., 2, 1], R[..., 2, 2] = 0.0, -sf, cf
-        return origin, R
+        return origin, track_rotation(self.heading(s), self.cant_angle(s))
 
     def frame_data(self, s: Any) -> tuple[np.ndarray, ...]:
         """(origin (n, 3) [m], rotation (n, 3, 3), kappa [1/m], phi_t [rad]) at s [m] (1-D), in
@@ -271,13 +276,7 @@ class Track:
             x[n] = self._xy0[j, 0] + c * dx[0] - s_ * dy[0]
             y[n] = self._xy0[j, 1] + s_ * dx[0] + c * dy[0]
         origin = np.stack([x, y, np.zeros_like(x)], axis=-1)
-        cp, sp = np.cos(psi), np.sin(psi)
-        cf, sf = np.cos(phi), np.sin(phi)
-        R = np.zeros(x.shape + (3, 3))
-        R[:, 0, 0], R[:, 0, 1], R[:, 0, 2] = cp, -sp * cf, -sp * sf
-        R[:, 1, 0], R[:, 1, 1], R[:, 1, 2] = sp, cp * cf, cp * sf
-        R[:, 2, 1], R[:, 2, 2] = -sf, cf
-        return origin, R, kappa, phi
+        return origin, track_rotation(psi, phi), kappa, phi
 
     def speed(self, s: Any) -> np.ndarray:
         """Speed V(s) [m/s]: the element's set speed, with linear ramps (see ``speed_ramp``)."""

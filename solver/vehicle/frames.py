@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from ..track import track_rotation
+
 __all__ = ["BodyFrames", "circular_frames", "track_frames"]
 
 
@@ -40,16 +42,6 @@ class BodyFrames:
     s: np.ndarray
 
 
-def _rotation(psi: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    cp, sp = np.cos(psi), np.sin(psi)
-    cf, sf = np.cos(phi), np.sin(phi)
-    R = np.zeros(psi.shape + (3, 3))
-    R[..., 0, 0], R[..., 0, 1], R[..., 0, 2] = cp, -sp * cf, -sp * sf
-    R[..., 1, 0], R[..., 1, 1], R[..., 1, 2] = sp, cp * cf, cp * sf
-    R[..., 2, 1], R[..., 2, 2] = -sf, cf
-    return R
-
-
 def circular_frames(x_off: np.ndarray, kappa: float, phi_t: float, V: float) -> BodyFrames:
     """Frames on a circular curve of curvature kappa [1/m] (0: straight) with constant cant
     angle phi_t [rad] at speed V [m/s]; body i at arc x_off[i] [m] from the carbody."""
@@ -62,7 +54,7 @@ def circular_frames(x_off: np.ndarray, kappa: float, phi_t: float, V: float) -> 
         O[:, 0] = np.sin(psi) / kappa
         O[:, 1] = (1.0 - np.cos(psi)) / kappa
     return BodyFrames(
-        O=O, A=_rotation(psi, np.full_like(x, phi_t)), kappa=np.full_like(x, kappa),
+        O=O, A=track_rotation(psi, np.full_like(x, phi_t)), kappa=np.full_like(x, kappa),
         phi_t=np.full_like(x, phi_t), V=float(V), s=x.copy(),
     )
 

@@ -41,6 +41,7 @@ import numpy as np
 from numba import njit
 
 from .params import VehicleParams
+from .quasistatic import _rot_into as _rot
 
 __all__ = ["body_poses", "lever_geometry", "spring_geometry", "suspension_kinematics"]
 
@@ -76,22 +77,6 @@ def lever_geometry(p: VehicleParams) -> np.ndarray:
         rod = (xr, y, lv.h_r - p.bogie.h)
         rows.append([kb, *pivot, *rod, lv.L_l, lv.L_r, inward])
     return np.array(rows, dtype=np.float64)
-
-
-@njit(cache=True)
-def _rot(roll, pitch, yaw, R):
-    cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
-    cy, sy = math.cos(yaw), math.sin(yaw)
-    R[0, 0] = cy * cp
-    R[0, 1] = cy * sp * sr - sy * cr
-    R[0, 2] = cy * sp * cr + sy * sr
-    R[1, 0] = sy * cp
-    R[1, 1] = sy * sp * sr + cy * cr
-    R[1, 2] = sy * sp * cr - cy * sr
-    R[2, 0] = -sp
-    R[2, 1] = cp * sr
-    R[2, 2] = cp * cr
 
 
 @njit(cache=True)
