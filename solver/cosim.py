@@ -71,6 +71,26 @@ def air_network_file(vehicle: str) -> Path:
     return cand
 
 
+def air_network(vehicle: str, kappa: float | None = None):
+    """The vehicle's air network; ``kappa`` [-] overrides the polytropic index of every volume."""
+    path = air_network_file(vehicle)
+    if kappa is None:
+        return load_network(path)
+    import tempfile
+
+    from .datafile import read_toml
+    from .scenario import _dumps
+
+    data = read_toml(path)
+    data.setdefault("gas", {})["kappa"] = float(kappa)
+    for v in data.get("volume", []):
+        v.pop("kappa", None)
+    with tempfile.TemporaryDirectory() as td:
+        tmp = Path(td) / path.name
+        tmp.write_text(_dumps(data), encoding="utf-8")
+        return load_network(tmp)
+
+
 def _pose_channels(Rg: np.ndarray, Ab: np.ndarray) -> dict[str, np.ndarray]:
     """Pose channels from CoG positions (n, 7, 3) [m] and rotation matrices (n, 7, 3, 3)."""
     n = Rg.shape[0]
@@ -106,11 +126,8 @@ class _Run:
         self.cancel = cancel
         rig = sc.is_rig
         self.model = QuasiStaticModel(sc.vehicle, mu=1e-9 if rig else s.mu, creep_law=s.creep_law)
-        net = load_network(air_network_file(sc.vehicle))
+        net = air_network(sc.vehicle, sc.kappa)
         self.cp = AirVehicleCoupling(self.model, net, np.array(sc.lv_offset), sc.lv_dead_zone)
-        if sc.kappa is not None:
-            raise RailvizError("air.kappa override is not supported yet; set kappa in the "
-                               "vehicle's air suspension file")
         self.buf: list[tuple] = []
         self.sent = 0
         self.t0 = time.perf_counter()
