@@ -47,7 +47,8 @@ _POSE = re.compile(r"\.(pos|quat)_[wxyz]$")
 _CLASS = re.compile(r"^([a-z]+?)(\d+[lr]?)?$")
 # default drawing sizes [m] (length, width, height) when the Solution carries no geometry
 DEFAULT_SIZES = {"carbody": (20.0, 2.8, 2.6), "bogie": (3.0, 2.2, 0.4), "wheelset": (0.3, 2.0, 0.86)}
-COLORS = {"carbody": (70, 130, 180), "bogie": (90, 90, 90), "wheelset": (160, 60, 40)}
+COLORS = {"carbody": (70, 130, 180, 90), "bogie": (90, 90, 90, 255),
+          "wheelset": (160, 60, 40, 255)}
 
 
 def signal_groups(names: list[str]) -> dict[str, list[str]]:
@@ -169,7 +170,9 @@ class RecordingWriter:
                        geo.get(f"{cls}_height", DEFAULT_SIZES[cls][2]))
             rec.log(f"/world/vehicle/{body}/shape",
                     rr.Boxes3D(half_sizes=[(L / 2, W / 2, H / 2)], colors=[COLORS[cls]],
-                               fill_mode="solid"), static=True)
+                               # see-through carbody, so the bogies and wheelsets stay visible
+                               fill_mode="transparentfillmajorwireframe" if cls == "carbody"
+                               else "solid"), static=True)
         rec.log("/signals/index", rr.SeriesLines(names=index_names(sol.names)), static=True)
         for path, names in signal_groups(sol.names).items():
             rec.log(path, rr.SeriesLines(names=[series_name(n) for n in names]), static=True)
