@@ -144,10 +144,13 @@ class Track:
     _s0: np.ndarray = field(init=False, repr=False)
     _psi0: np.ndarray = field(init=False, repr=False)
     _xy0: np.ndarray = field(init=False, repr=False)
+    _V_const: float | None = field(init=False, repr=False, default=None)
 
     def __post_init__(self) -> None:
         L = np.array([e.length for e in self.elements], dtype=float)
         self._s0 = np.concatenate([[0.0], np.cumsum(L)])
+        speeds = {e.V for e in self.elements}
+        self._V_const = float(speeds.pop()) if len(speeds) == 1 else None
         n = len(self.elements)
         self._psi0 = np.zeros(n + 1)
         self._xy0 = np.zeros((n + 1, 2))
@@ -270,16 +273,20 @@ class Track:
         psi = self._psi0[i] + k0 * u + 0.5 * (k1 - k0) / L * u**2
         x = np.empty_like(u)
         y = np.empty_like(u)
-        for n, j in enumerate(i):
-            dx, dy = self._local_xy(int(j), u[n : n + 1])
+        for j in set(i.tolist()):  # one call per element touched
+            m = i == j
+            dx, dy = self._local_xy(j, u[m])
             c, s_ = math.cos(self._psi0[j]), math.sin(self._psi0[j])
-            x[n] = self._xy0[j, 0] + c * dx[0] - s_ * dy[0]
-            y[n] = self._xy0[j, 1] + s_ * dx[0] + c * dy[0]
+            x[m] = self._xy0[j, 0] + c * dx - s_ * dy
+            y[m] = self._xy0[j, 1] + s_ * dx + c * dy
         origin = np.stack([x, y, np.zeros_like(x)], axis=-1)
         return origin, track_rotation(psi, phi), kappa, phi
 
     def speed(self, s: Any) -> np.ndarray:
         """Speed V(s) [m/s]: the element's set speed, with linear ramps (see ``speed_ramp``)."""
+        if self._V_const is not None:  # one speed everywhere: no ramps
+            s = np.asarray(s, dtype=float)
+            return np.full(np.shape(s), self._V_const)
         s, i, u = self._locate(s)
         shape = np.shape(s)
         i, u = np.atleast_1d(i), np.atleast_1d(u)
