@@ -35,8 +35,6 @@ import numpy as np
 from .constants import p_atm
 from .pneumatics.network import PneumaticNetwork
 
-_EPS_D = 1e-5  # [m] deflection step of the stiffness difference
-
 
 @dataclass
 class AirVehicleCoupling:
@@ -74,6 +72,7 @@ class AirVehicleCoupling:
         self._springs = [self.net.air_springs[f"spring{j}.a"] for j in range(1, 5)]
         vols = [v.name for v in self.net.volumes]
         self._vol_a = [vols.index(f"spring{j}.a") for j in range(1, 5)]
+        self._kappa = [self.net.volumes[i].kappa for i in self._vol_a]
         self._vol_b = [vols.index(f"spring{j}.b") for j in range(1, 5)]
         links = [ln.name for ln in self.net.links]
         self._links = {name: i for i, name in enumerate(links)}
@@ -113,13 +112,19 @@ class AirVehicleCoupling:
     # -- air -> vehicle ------------------------------------------------------------------------
     def spring_forces(self, y: np.ndarray, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Air-spring forces F_AS [N] (4) at air state y, inputs u, and their closed-spring
-        stiffness dF/dd_A [N/m] (4) at fixed air mass (central difference through the network's
-        own polytropic volume law)."""
-        F = self._forces(y, u)
-        up, um = u.copy(), u.copy()
-        up[self._iu[:4]] += _EPS_D
-        um[self._iu[:4]] -= _EPS_D
-        k = (self._forces(y, up) - self._forces(y, um)) / (2.0 * _EPS_D)
+        stiffness dF/dd_A [N/m] (4) at fixed air mass (polytropic, thesis eq. 12, with the
+        stopper's slope beyond its clearance)."""
+        P = self.net.node_pressures(y, u)
+        d = u[self._iu[:4]]
+        F = np.empty(4)
+        k = np.empty(4)
+        for j, sp in enumerate(self._springs):
+            Pj = P[self._node_a[j]]
+            F[j] = sp.force(Pj, d[j], self.P_at)
+            # closed spring (thesis eq. 12, -dF/dh = dF/dd_A) plus the stopper's slope
+            x = sp.deflection(d[j])
+            k_stop = sp.k_stop if (x > sp.c_comp or -x > sp.c_ext) else 0.0
+            k[j] = sp.stiffness(Pj, d[j], self.P_at, self._kappa[j]) + k_stop
         return F, k
 
     def _forces(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
