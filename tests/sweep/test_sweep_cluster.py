@@ -236,3 +236,23 @@ def test_bad_invocations_exit_2_before_starting_a_cluster(run_cli, tmp_path):
     g = write_sweep(tmp_path / "ok.toml", '[grid]\n"track.speed_kmh" = [10.0]\n')
     status, _, err = run_cli("sweep", g, "--runner", "no_such_module:run", "--out", tmp_path / "o")
     assert status == 2 and "no_such_module" in err
+
+
+def test_real_solver_through_scheduler_equals_serial_runs_bitwise(scheduler, run_cli, tmp_path):
+    """The co-simulation itself on the two worker processes: bit for bit the in-process runs."""
+    f = tmp_path / "real.toml"
+    f.write_text(f'[sweep]\nscenario = "{SINGLE.as_posix()}"\nrunner = "solver:simulate"\n'
+                 '[random]\nsamples = 2\nseed = 11\n'
+                 '"lv.offset_deg" = { uniform = [-1.4, 1.4], size = 4 }\n', encoding="utf-8")
+    out = tmp_path / "out"
+    status, stdout, err = run_cli("sweep", f, "--scheduler", scheduler, "--out", out, "--no-progress")
+    assert status == 0, err + stdout
+    df = pd.read_parquet(out / "results.parquet")
+    assert set(df["outcome"]) == {"ok"}
+    sweep = load_sweep(f)
+    for spec in plan_runs(sweep):
+        row = df[df["run_id"] == spec.run_id].iloc[0].to_dict()
+        serial = execute_run(spec, "solver:simulate", sweep.method, sweep.collect)
+        keys = (set(serial) | set(row)) - VOLATILE - {"solution"}
+        bad = [k for k in keys if not same(row.get(k), serial.get(k))]
+        assert not bad, {k: (row.get(k), serial.get(k)) for k in bad}
