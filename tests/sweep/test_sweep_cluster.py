@@ -1,6 +1,7 @@
 """Sweeps on real dask clusters: a scheduler and two workers started as separate processes on
-127.0.0.1, and the default LocalCluster. The per-run function is the deterministic fake runner
-(tests/sweep/sweep_fake_runner.py) until the co-simulation lands; the sweep code is the same."""
+127.0.0.1, and the default LocalCluster. Most tests use the deterministic fake runner
+(tests/sweep/sweep_fake_runner.py: fast, and it can be made to fail or stop on purpose); one runs
+the real co-simulation (solver:simulate) through the scheduler; the sweep code is the same."""
 
 from __future__ import annotations
 
