@@ -66,12 +66,21 @@ def run(args: argparse.Namespace) -> int:
 
     overrides = dict(parse_override(o) for o in args.overrides)
     sc = load_scenario(args.scenario, **overrides)
-    stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
-    out = args.out or Path("exports") / f"{args.scenario.stem}-{stamp}"
-    if out.exists() and any(out.iterdir()):
-        from solver.errors import RailvizError
+    from solver.errors import RailvizError
 
-        raise RailvizError(f"--out {out}: folder exists and is not empty (choose another)")
+    if args.out is not None:
+        out = args.out
+        if out.exists() and not out.is_dir():
+            raise RailvizError(f"--out {out}: exists and is not a folder (choose another)")
+        if out.is_dir() and any(out.iterdir()):
+            raise RailvizError(f"--out {out}: folder exists and is not empty (choose another)")
+    else:  # exports/<scenario>-<timestamp>, with a suffix when two runs start in one second
+        stamp = datetime.now().strftime("%Y%m%d-%H%M%S")
+        out = Path("exports") / f"{args.scenario.stem}-{stamp}"
+        n = 1
+        while out.exists() or any(out.parent.glob(f".{out.name}.partial*")):
+            n += 1
+            out = Path("exports") / f"{args.scenario.stem}-{stamp}-{n}"
     live = None  # before the partial folder exists: a busy port leaves nothing behind
     if args.rerun_serve is not None or args.rerun_connect:
         live = _live_writer(args, sc.decimate_rrd)
@@ -92,6 +101,11 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     try:
         sol = simulate(sc, method=args.method, progress=progress)
+    except BaseException:  # nothing half-made stays behind
+        shutil.rmtree(tmp, ignore_errors=True)
+        if live is not None:
+            live.close()
+        raise
     finally:
         bar.close()
     wall = time.perf_counter() - t0
@@ -114,7 +128,7 @@ def run(args: argparse.Namespace) -> int:
 
             write_rrd(sol, tmp / "recording.rrd", decimate=sc.decimate_rrd)
         out.parent.mkdir(parents=True, exist_ok=True)
-        if out.exists():
+        if out.is_dir() and not any(out.iterdir()):
             out.rmdir()
         os.replace(tmp, out)
     except BaseException:

@@ -45,11 +45,13 @@ def _plot(ax, x, sol: Solution, names: list[str], styles: list[str] | None = Non
     ax.legend(fontsize=7, ncol=min(4, len(names)), loc="best")
 
 
-def _shade_curves(ax, sol: Solution) -> None:
+def _shade_curves(ax, sol: Solution, x_axle: float = 0.0) -> None:
+    """Shade transitions and curves where the axle at ``x_axle`` [m] ahead of the carbody centre
+    is on them, on the carbody-position axis."""
     tr = sol.track
     if tr is None:
         return
-    b = tr.boundaries
+    b = tr.boundaries - x_axle
     for k, e in enumerate(tr.elements):
         if e.kind == "transition":
             ax.axvspan(b[k], b[k + 1], color="0.93", zorder=0)
@@ -80,10 +82,13 @@ def curve_figure(sol: Solution, path: Path, title: str = "") -> Path:
     plt = _plt()
     fig, axs = plt.subplots(3, 1, figsize=(10, 9), sharex=True, layout="constrained")
     s = sol["s"]
+    from solver.summary import axle_positions
+
+    xs = axle_positions(sol)
     for ax, i in zip(axs[:2], (1, 3), strict=True):
-        _shade_curves(ax, sol)
+        _shade_curves(ax, sol, xs[i - 1])
         _plot(ax, s, sol, [f"wheel{i}l.q", f"wheel{i}r.q"], ["-", "--"])
-        ax.set_title(f"Wheel loads, axle {i} (shaded: transitions light, curve dark)")
+        ax.set_title(f"Wheel loads, axle {i} (shaded: axle {i} on transitions light, curve dark)")
     _shade_curves(axs[2], sol)
     _plot(axs[2], s, sol, [f"spring{j}.p_a" for j in range(1, 5)])
     axs[2].set_title("Air spring pressure")

@@ -119,7 +119,7 @@ class VehicleScene:
                        geo.get(f"{cls}_width", DEFAULT_SIZES[cls][1]),
                        geo.get(f"{cls}_height", DEFAULT_SIZES[cls][2]))
             self._boxes[body] = self.server.scene.add_box(
-                f"/vehicle/{body}", color=COLORS[cls], dimensions=(L, W, H),
+                f"/vehicle/{body}", color=COLORS[cls][:3], dimensions=(L, W, H),
                 opacity=0.55 if cls == "carbody" else None, cast_shadow=not self.light,
                 receive_shadow=not self.light, visible=False,
             )

@@ -128,6 +128,12 @@ class _Run:
         self.model = QuasiStaticModel(sc.vehicle, mu=1e-9 if rig else s.mu, creep_law=s.creep_law)
         net = air_network(sc.vehicle, sc.kappa)
         self.cp = AirVehicleCoupling(self.model, net, np.array(sc.lv_offset), sc.lv_dead_zone)
+        dz = sc.lv_dead_zone if sc.lv_dead_zone is not None else float(np.min(self.cp._dz_file))
+        if np.any(np.abs(self.cp.theta_0) >= dz):
+            raise RailvizError(
+                f"{sc.source}: lv.offset_deg: {[round(math.degrees(x), 4) for x in sc.lv_offset]} "
+                f"lies outside the dead zone (allowed: |x| < {math.degrees(dz):g} deg; the initial "
+                "offset of a levelling valve sits inside its dead zone, DESIGN 5)")
         self.buf: list[tuple] = []
         self.sent = 0
         self.t0 = time.perf_counter()

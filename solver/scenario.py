@@ -21,7 +21,7 @@ air.kappa              override of the polytropic index (1.0 .. 1.4)            
 solver.h_v_max         vehicle step on constant-curvature sections                 s
 solver.h_v_min         smallest vehicle step (halving stops here)                  s
 solver.h_v_transition  vehicle step on transitions and near element boundaries     s
-solver.h_a             air integration step (RK4)                                  s
+solver.h_a             air integration step (RK4), at most 4 ms (stability)        s
 solver.tol_force       Newton residual tolerance                                   N
 solver.tol_step        Newton step tolerance                                       m
 solver.max_iter        Newton iterations per step                                  -
@@ -164,6 +164,19 @@ def load_scenario(path: str | Path, **overrides: Any) -> Scenario:
     sc = top.table("scenario", default=None)
     name = sc.string("name", default=path.stem)
     vehicle = sc.string("vehicle", default="narrow_gauge_emu")
+    if vehicle.endswith(".toml"):  # a parameter file: relative to the scenario file
+        vp = Path(vehicle)
+        vp = vp if vp.is_absolute() else (path.parent / vp)
+        if not vp.is_file():
+            raise sc.fail("vehicle", f"names {vehicle!r}, which is not a file (paths are relative "
+                          "to the scenario file; or give a shipped set: narrow_gauge_emu, "
+                          "manchester_vehicle1)")
+        vehicle = str(vp.resolve())
+    elif not (Path(__file__).with_name("parameter_sets") / f"{vehicle}.toml").is_file():
+        shipped = sorted(p.stem for p in Path(__file__).with_name("parameter_sets").glob("*.toml")
+                         if (p.with_name(p.stem + "_air.toml")).is_file())
+        raise sc.fail("vehicle", f"unknown vehicle {vehicle!r} (allowed: {', '.join(shipped)}, "
+                      "or a .toml path relative to the scenario file)")
     s_start = sc.number("s_start", lo=0.0, default=0.0, unit="m")
     s_end = sc.number("s_end", lo=0.0, lo_open=True, default=None, unit="m")
     sc.finish()
@@ -196,7 +209,9 @@ def load_scenario(path: str | Path, **overrides: Any) -> Scenario:
         h_v_max=so.number("h_v_max", lo=1e-4, hi=10.0, default=d.h_v_max, unit="s"),
         h_v_min=so.number("h_v_min", lo=1e-6, hi=1.0, default=d.h_v_min, unit="s"),
         h_v_transition=so.number("h_v_transition", lo=1e-4, hi=10.0, default=d.h_v_transition, unit="s"),
-        h_a=so.number("h_a", lo=1e-6, hi=0.1, default=d.h_a, unit="s"),
+        # RK4 is stable only for steps below ~2.8 x the fastest air time constant; the orifice
+        # and valve time constants of the shipped networks are a few milliseconds
+        h_a=so.number("h_a", lo=1e-6, hi=4e-3, default=d.h_a, unit="s"),
         tol_force=so.number("tol_force", lo=1e-9, hi=1e3, lo_open=True, default=d.tol_force, unit="N"),
         tol_step=so.number("tol_step", lo=1e-15, hi=1e-3, default=d.tol_step, unit="m"),
         max_iter=so.integer("max_iter", lo=1, hi=1000, default=d.max_iter),

@@ -37,7 +37,7 @@ def _build() -> dict[str, Channel]:
         Channel("s", "m", "arc length of the carbody centre along the track"),
         Channel("v", "m/s", "vehicle speed"),
         Channel("track.kappa", "1/m", "track curvature at the carbody centre (+ left)"),
-        Channel("track.cant", "m", "track cant at the carbody centre"),
+        Channel("track.cant", "m", "track cant at the carbody centre (signed like the curvature)"),
     ]
     dof = {
         "y": ("m", "lateral displacement relative to the track frame (+ left)"),
@@ -63,8 +63,8 @@ def _build() -> dict[str, Channel]:
             w = f"wheel{i}{side}"
             ch += [
                 Channel(f"{w}.q", "N", f"wheel load Q, axle {i} {word}"),
-                Channel(f"{w}.y", "N", f"lateral wheel-rail force Y, axle {i} {word}"),
-                Channel(f"{w}.yq", "-", f"derailment quotient Y/Q, axle {i} {word}"),
+                Channel(f"{w}.y", "N", f"lateral force Y of the rail on the wheel (+ left), axle {i} {word}"),
+                Channel(f"{w}.yq", "-", f"Y/Q (signed like Y), axle {i} {word}"),
                 Channel(f"{w}.patches", "-", f"number of contact patches, axle {i} {word}"),
             ]
     for j in range(1, 5):
@@ -73,7 +73,7 @@ def _build() -> dict[str, Channel]:
             Channel(f"spring{j}.p_b", "Pa", f"reservoir {j} pressure P_B (absolute)"),
             Channel(f"spring{j}.d_a", "m", f"air spring {j} deflection d_A (+ compression)"),
             Channel(f"spring{j}.f", "N", f"air spring {j} vertical force"),
-            Channel(f"lv{j}.theta", "rad", f"levelling valve {j} lever angle theta_L"),
+            Channel(f"lv{j}.theta", "rad", f"levelling valve {j} lever angle theta_L (+ towards supply)"),
             Channel(f"lv{j}.mdot", "kg/s", f"levelling valve {j} mass flow (+ supply)"),
             Channel(f"lv{j}.m_supplied", "kg", f"levelling valve {j} cumulative air mass supplied"),
             Channel(f"lv{j}.m_exhausted", "kg", f"levelling valve {j} cumulative air mass exhausted"),
