@@ -31,3 +31,27 @@ def run_cli(capsys):
         return status, out.out, out.err
 
     return _run
+
+
+CHROMIUM = "/usr/bin/chromium"  # Debian's package; never `playwright install`
+CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+
+def need_browser(purpose: str) -> None:
+    """Skip (or, with RAILVIZ_REQUIRE_BROWSER=1 as in CI, fail) when Chromium or Playwright is
+    missing; ``purpose`` starts the message."""
+    import os
+
+    missing = []
+    if not Path(CHROMIUM).is_file():
+        missing.append(f"{CHROMIUM} (apt-get install -y chromium)")
+    try:
+        import playwright.sync_api  # noqa: F401
+    except ImportError:
+        missing.append("the playwright package")
+    if missing:
+        msg = f"{purpose} needs " + " and ".join(missing)
+        if os.environ.get("RAILVIZ_REQUIRE_BROWSER") == "1":
+            pytest.fail(msg)
+        pytest.skip(msg)

@@ -21,31 +21,19 @@ from pathlib import Path
 
 import psutil
 import pytest
+from conftest import CHROMIUM, CHROMIUM_ARGS, need_browser
 
 from railviz.rerun_log import LiveStream, rerun_cli_path
 
-CHROMIUM = "/usr/bin/chromium"
 # software rendering: no --disable-gpu here, the viewer needs WebGL (SwiftShader) or WebGPU
-ARGS = ["--headless", "--no-sandbox", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARGS = CHROMIUM_ARGS
 SAMPLES = Path(__file__).resolve().parents[2] / "sample_tracks"
 
 pytestmark = [pytest.mark.slow, pytest.mark.browser]
 
 
 def _need_browser() -> None:
-    missing = []
-    if not Path(CHROMIUM).is_file():
-        missing.append(f"{CHROMIUM} (apt-get install -y chromium)")
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        missing.append("the playwright package")
-    if missing:
-        msg = "the Rerun web viewer test needs " + " and ".join(missing)
-        if os.environ.get("RAILVIZ_REQUIRE_BROWSER") == "1":
-            pytest.fail(msg)
-        pytest.skip(msg)
+    need_browser("the Rerun web viewer test")
 
 
 def _wait(cond, timeout: float, what: str) -> None:

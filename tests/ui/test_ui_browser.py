@@ -20,30 +20,18 @@ import time
 from pathlib import Path
 
 import pytest
+from conftest import CHROMIUM, CHROMIUM_ARGS, need_browser
 from fake_solver import FakeSolver
 
 from railviz.app import RailvizApp
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-        "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+ARGS = [*CHROMIUM_ARGS, "--disable-gpu"]
 
 pytestmark = pytest.mark.browser
 
 
 def _need_browser() -> None:
-    missing = []
-    if not Path(CHROMIUM).is_file():
-        missing.append(f"{CHROMIUM} (apt-get install -y chromium)")
-    try:
-        import playwright.sync_api  # noqa: F401
-    except ImportError:
-        missing.append("the playwright package")
-    if missing:
-        msg = "browser tests need " + " and ".join(missing)
-        if os.environ.get("RAILVIZ_REQUIRE_BROWSER") == "1":
-            pytest.fail(msg)
-        pytest.skip(msg)
+    need_browser("browser tests")
 
 
 def _wait(cond, timeout: float = 10.0, what: object = "condition") -> None:
