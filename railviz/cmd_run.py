@@ -146,8 +146,10 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_summary(f: dict[str, Any]) -> None:
     if "max_yq" in f:
-        print(f"  max Y/Q {f['max_yq']:.3f} ({f['max_yq_wheel']}), max unloading ratio "
-              f"{f['max_unloading_ratio']:.3f} ({f['max_unloading_wheel']})")
+        nadal = f" (Nadal limit {f['nadal_limit']:.2f})" if "nadal_limit" in f else ""
+        print(f"  max Y/Q towards the flange {f['max_yq_flange']:.3f} ({f['max_yq_flange_wheel']})"
+              f"{nadal}, max unloading ratio {f['max_unloading_ratio']:.3f} "
+              f"({f['max_unloading_wheel']})")
     for r in f.get("residual_imbalance", [])[:8]:
         if r["change"] == r["change"]:
             print(f"  curve {r['curve']} axle {r['axle']}: unbalance before {100 * r['before']:+.2f} %,"

@@ -191,6 +191,11 @@ class _Run:
                 "halvings": self.halvings, "solve_time_s": time.perf_counter() - self.t0,
                 "vehicle": self.sc.vehicle, "scenario": self.sc.name,
                 "h_a": self.sc.solver.h_a, "h_v_max": self.sc.solver.h_v_max}
+        if not self.sc.is_rig:  # the rig runs without creep forces
+            from .vehicle.steady import nadal_limit
+
+            meta["mu"] = self.sc.solver.mu
+            meta["nadal_limit"] = float(nadal_limit(self.model.gamma_flange, self.sc.solver.mu))
         return Solution(self.channels(), meta, track, _geometry(self.model))
 
 

@@ -9,7 +9,8 @@ Q           wheel load                                                      N
 Q_0         static wheel load of the axle (mean of its two wheels, row 0)   N
 dQ          wheel-load unbalance of an axle (Q_l - Q_r) / (Q_l + Q_r)       -
 u           wheel unloading ratio (Q_0 - Q) / Q_0                           -
-Y/Q         derailment quotient                                             -
+Y/Q         lateral over vertical wheel-rail force (Y + left)               -
+Y/Q_fl      Y/Q towards the flange (-Y/Q on left wheels), against Nadal     -
 x_i         position of axle i ahead of the carbody centre                  m
 ==========  ==============================================================  =====
 
@@ -102,6 +103,15 @@ def key_figures(sol: Solution) -> dict[str, Any]:
             worst = max(yq, key=yq.get)
             out["max_yq"] = yq[worst]
             out["max_yq_wheel"] = worst
+            # Y/Q towards the flange (the derailment quotient): Y is + left, so a left wheel
+            # presses its flange with Y < 0, a right wheel with Y > 0
+            fl = {w: float(np.max((-1.0 if w.endswith("l") else 1.0) * sol[f"{w}.yq"]))
+                  for w in wheels if f"{w}.yq" in sol}
+            worst = max(fl, key=fl.get)
+            out["max_yq_flange"] = fl[worst]
+            out["max_yq_flange_wheel"] = worst
+        if "nadal_limit" in sol.meta:
+            out["nadal_limit"] = float(sol.meta["nadal_limit"])
         unload = {}
         for i in range(1, 5):
             Q0 = 0.5 * (sol[f"wheel{i}l.q"][0] + sol[f"wheel{i}r.q"][0])
