@@ -173,7 +173,3 @@ class AirVehicleCoupling:
         for k in (1, 2):
             out[f"dpv{k}.mdot"] = float(q[self._links[f"dpv{k}"]])
         return out
-
-    def total_mass(self, y: np.ndarray) -> float:
-        """Air mass in all springs and reservoirs [kg]."""
-        return float(np.sum(y[self._vol_a]) + np.sum(y[self._vol_b]))

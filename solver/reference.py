@@ -154,8 +154,7 @@ class DynamicSystem:
 
 def _nrows(run: _Run) -> int:
     """Rows recorded so far (the row buffer of solver.cosim._Run)."""
-    buf = getattr(run, "buf", None)
-    return len(buf if buf is not None else run.rows)
+    return len(run.buf)
 
 
 def _tolerances(ny: int, y0: np.ndarray, rtol: float) -> np.ndarray:

@@ -185,7 +185,7 @@ def load_scenario(path: str | Path, **overrides: Any) -> Scenario:
     if "rig" in data and "track" in data:
         raise top.fail("rig", "a scenario has either a track or a rig programme, not both")
     if "rig" in data:
-        rig = _load_rig_from(path, data)
+        rig = load_rig(path)
     elif "track" in data:
         track = _load_track_from(path, data, overrides)
         if s_end is not None and s_end > track.length:
@@ -265,10 +265,6 @@ def _load_track_from(path: Path, data: dict[str, Any], overrides: dict[str, Any]
             return load_track(p)
         except DataFileError as err:
             raise type(err)(str(path), err.key, err.problem + " (after --set overrides)") from None
-
-
-def _load_rig_from(path: Path, data: dict[str, Any]) -> RigProgramme:
-    return load_rig(path)
 
 
 def _dumps(d: dict[str, Any], prefix: str = "") -> str:
