@@ -266,8 +266,8 @@ def coupling_defect(cp: AirVehicleCoupling, y: np.ndarray, u_star: np.ndarray,
 
 
 def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
-                  u_star: np.ndarray, solve, inputs) -> tuple[np.ndarray, Any, np.ndarray,
-                                                              np.ndarray]:
+                  u_star: np.ndarray, solve, inputs, closed: bool = False
+                  ) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
     """Air and vehicle over one macro step t -> t_n [s].
 
     The air is integrated with inputs linear from ``u`` to ``u_star`` (the inputs of q*), then
@@ -275,12 +275,33 @@ def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     the solved state. The air is integrated again with the solved inputs (and the vehicle
     re-solved) ``coupling_iterations`` times, and, with the controlled exchange, as long as the
     coupling defect (:func:`coupling_defect`) exceeds ``exchange_tol``, up to ``REDO_MAX``
-    times. Returns (q, extra, y at t_n, inputs of q)."""
+    times. The controlled exchange linearises the spring forces with the stiffness of spring
+    and reservoir together (their orifice equalises the pressures within milliseconds, a small
+    part of a step), so the vehicle solve already sees most of the air's response to its
+    deflection and one redo usually settles a step; the explicit exchange (and ``closed``, or
+    a controlled step whose solve fails with the joint stiffness) keeps the paper's
+    closed-spring stiffness. Returns (q, extra, y at t_n, inputs of q)."""
+    controlled = run.sc.solver.exchange == "controlled"
+    if controlled and not closed:
+        try:
+            return _exchange(run, y, t, t_n, u, u_star, solve, inputs, False)
+        except ConvergenceError:  # near the limits of equilibrium the closed spring is safer
+            pass
+    return _exchange(run, y, t, t_n, u, u_star, solve, inputs, True)
+
+
+def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
+              u_star: np.ndarray, solve, inputs, closed: bool) -> tuple[np.ndarray, Any,
+                                                                         np.ndarray, np.ndarray]:
     st, cp = run.sc.solver, run.cp
-    y_star, _ = cp.net.advance(y, t, t_n, u, u_star, st.h_a)
-    q_new, extra = solve(*cp.linearised_forces(y_star, u_star))
-    u_new = inputs(q_new)
     controlled = st.exchange == "controlled"
+
+    def solve_at(y_s: np.ndarray, u_s: np.ndarray):
+        return solve(*cp.linearised_forces(y_s, u_s, not closed))
+
+    y_star, _ = cp.net.advance(y, t, t_n, u, u_star, st.h_a)
+    q_new, extra = solve_at(y_star, u_star)
+    u_new = inputs(q_new)
     n = 0
     change = math.inf
     r_old = omega = None
@@ -300,7 +321,7 @@ def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
             r_old = r
         u_star = u_star + (omega if controlled else 1.0) * r
         y_star, _ = cp.net.advance(y, t, t_n, u, u_star, st.h_a)
-        q_it, extra = solve(*cp.linearised_forces(y_star, u_star))
+        q_it, extra = solve_at(y_star, u_star)
         change = float(np.max(np.abs(q_it - q_new)))
         q_new, u_new = q_it, inputs(q_it)
         n += 1

@@ -5,7 +5,9 @@ angles theta_L = theta_geom(q) + theta_0 (3-D rod geometry incl. bogie yaw, plus
 initial offset). The network gives the vehicle the air-spring vertical forces
 F_AS = (P_A - P_at) A_e(d_A) + F_S(d_A) (paper eq. 8) at the current air masses; the quasi-static
 model takes them linearised about the predicted deflection d*: F = F* + k* (d_A - d*), with k*
-the closed-spring stiffness dF/dd_A at fixed air mass (polytropic, from the network itself).
+the closed-spring stiffness dF/dd_A at fixed air mass (polytropic, from the network itself), or,
+for the controlled exchange, the stiffness of spring and reservoir together (same expression with
+the reservoir volume added: their orifice equalises the pressures within a vehicle step).
 
 A dead-zone override (scenario ``lv.dead_zone_deg``) is applied on the input side: the valve sees
 theta_eff = sign(theta) max(|theta| + dz_file - dz_new, 0), so its flow is zero for
@@ -47,7 +49,7 @@ from .pneumatics.network_kernel import network_rhs, node_states
 
 @njit(cache=True, error_model="numpy")
 def _spring_forces_kernel(P, d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa, stiff,
-                          F, k):
+                          F, k, V_add):
     """F_AS [N] (and, if ``stiff``, k_AS [N/m]) of the 4 springs: the same expressions as
     :meth:`AirSpring.force` / :meth:`AirSpring.stiffness` (sp_i: volume kind, n, area kind, n;
     sp_f: sign (+1 height, -1 deflection), x_0, k_stop, c_comp, c_ext)."""
@@ -62,7 +64,7 @@ def _spring_forces_kernel(P, d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, ka
         F[j] = air_spring_force(Pj, P_at, A_e, F_S)
         if stiff:
             k_stop = sp_f[j, 2] if (dfl > sp_f[j, 3] or -dfl > sp_f[j, 4]) else 0.0
-            V = shape_value(sp_i[j, 0], v_x[j, :nv], v_y[j, :nv], nv, x)
+            V = shape_value(sp_i[j, 0], v_x[j, :nv], v_y[j, :nv], nv, x) + V_add[j]
             dV = s * shape_slope(sp_i[j, 0], v_x[j, :nv], v_y[j, :nv], nv, x)
             dA = s * shape_slope(sp_i[j, 2], a_x[j, :na], a_y[j, :na], na, x)
             k[j] = closed_spring_stiffness(Pj, P_at, V, dV, A_e, dA, kappa[j]) + k_stop
@@ -105,7 +107,7 @@ def _air_rows_kernel(Y, U, net, iu_d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a
         for j in range(4):
             d[j] = u[iu_d[j]]
         _spring_forces_kernel(P, d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa,
-                              False, F, k)
+                              False, F, k, k)  # k, V_add: unused without stiffness
         PP[r] = P
         QQ[r] = q
         FF[r] = F
@@ -182,6 +184,9 @@ class AirVehicleCoupling:
         self._node_a_arr = np.array(self._node_a, np.int64)
         self._nn = len(self.net.node_index)
         self._nvol = len(self.net.volumes)
+        self._V_zero = np.zeros(4)
+        vol_i, vol_f = self.net.arrays[0], self.net.arrays[1]
+        self._V_res = np.array([vol_f[b, 0] if vol_i[b, 0] < 0 else 0.0 for b in self._vol_b])
 
     def _lv_dead_zone(self, j: int) -> float:
         link = next(ln for ln in self.net.links if ln.name == f"lv{j}")
@@ -222,21 +227,26 @@ class AirVehicleCoupling:
         # closed spring (thesis eq. 12, -dF/dh = dF/dd_A) plus the stopper's slope
         return self._fk(y, u, True)
 
-    def _fk(self, y: np.ndarray, u: np.ndarray, stiff: bool) -> tuple[np.ndarray, np.ndarray]:
+    def _fk(self, y: np.ndarray, u: np.ndarray, stiff: bool, V_add: np.ndarray | None = None
+            ) -> tuple[np.ndarray, np.ndarray]:
         P, T = np.empty(self._nn), np.empty(self._nn)
         node_states(y[: self._nvol], u, self.net.arrays, P, T)
         F, k = np.empty(4), np.empty(4)
         _spring_forces_kernel(P, u[self._iu[:4]], self._node_a_arr, float(self.P_at),
-                              *self._sp_args, stiff, F, k)
+                              *self._sp_args, stiff, F, k,
+                              self._V_zero if V_add is None else V_add)
         return F, k
 
     def _forces(self, y: np.ndarray, u: np.ndarray) -> np.ndarray:
         return self._fk(y, u, False)[0]
 
-    def linearised_forces(self, y: np.ndarray, u_star: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def linearised_forces(self, y: np.ndarray, u_star: np.ndarray, equilibrated: bool = False
+                          ) -> tuple[np.ndarray, np.ndarray]:
         """(F_AS, k_AS) for the vehicle residual, whose spring force is F_AS + k_AS d_A:
-        the force linearised about the deflection d* of ``u_star``."""
-        F, k = self.spring_forces(y, u_star)
+        the force linearised about the deflection d* of ``u_star``, with the closed-spring
+        stiffness, or (``equilibrated``) with that of the spring and its reservoir together
+        (the orifice has equalised their pressures)."""
+        F, k = self._fk(y, u_star, True, self._V_res if equilibrated else None)
         return F - k * self.d_A_of(u_star), k
 
     def initial_state(self, u0: np.ndarray, F_target: np.ndarray) -> np.ndarray:
