@@ -45,6 +45,7 @@ from .pneumatics.air_spring import (
 )
 from .pneumatics.network import PneumaticNetwork
 from .pneumatics.network_kernel import network_rhs, node_states
+from .vehicle.kinematics import suspension_kinematics
 
 
 @njit(cache=True, error_model="numpy")
@@ -68,6 +69,46 @@ def _spring_forces_kernel(P, d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, ka
             dV = s * shape_slope(sp_i[j, 0], v_x[j, :nv], v_y[j, :nv], nv, x)
             dA = s * shape_slope(sp_i[j, 2], a_x[j, :na], a_y[j, :na], na, x)
             k[j] = closed_spring_stiffness(Pj, P_at, V, dV, A_e, dA, kappa[j]) + k_stop
+
+
+@njit(cache=True, error_model="numpy")
+def _linearised_kernel(y, u, net, n_nodes, iu_d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y,
+                       kappa, V_add, F, k):
+    """F_AS - k_AS d* [N] into F and k_AS [N/m] into k (4 each) at air state y and inputs u:
+    node states, spring forces and stiffness in one call (see :meth:`linearised_forces`)."""
+    nv = net[0].shape[0]
+    P = np.empty(n_nodes)
+    T = np.empty(n_nodes)
+    node_states(y[:nv].copy(), u, net, P, T)
+    d = np.empty(4)
+    for j in range(4):
+        d[j] = u[iu_d[j]]
+    _spring_forces_kernel(P, d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa, True, F, k,
+                          V_add)
+    for j in range(4):
+        F[j] -= k[j] * d[j]
+
+
+@njit(cache=True, error_model="numpy")
+def _inputs_kernel(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
+                   u):
+    """Network inputs u (d_A [m] and theta_L [rad] at their indices iu, others 0) at vehicle
+    state q in frames O, A: the values of :meth:`AirVehicleCoupling.inputs` (dz_new < 0: no
+    dead-zone override; vent_j < 0: no vented spring, else that LV (0..3) at theta_vent)."""
+    d = np.empty(4)
+    th = np.empty(4)
+    suspension_kinematics(q, O, A, body, sg, lg, d, th)
+    for i in range(u.shape[0]):
+        u[i] = 0.0
+    for j in range(4):
+        u[iu[j]] = d[j]
+        t = th[j] + theta_0[j]
+        if dz_new >= 0.0:
+            a = max(abs(t) + dz_file[j] - dz_new, 0.0)
+            t = a if t > 0.0 else (-a if t < 0.0 else 0.0)
+        u[iu[4 + j]] = t
+    if vent_j >= 0:
+        u[iu[4 + vent_j]] = theta_vent
 
 
 @njit(cache=True, error_model="numpy")
@@ -200,9 +241,15 @@ class AirVehicleCoupling:
 
     def inputs(self, q: np.ndarray, frames, t: float = 0.0) -> np.ndarray:
         """Network input vector at vehicle state q and time t [s] (dead-zone override and
-        vent fault applied)."""
-        d_A, theta = self.deflection_and_angle(q, frames)
-        return self.inputs_from(d_A, theta, t)
+        vent fault applied): :meth:`inputs_from` of :meth:`deflection_and_angle`, compiled."""
+        u = np.empty(self._n_in)
+        m = self.model
+        vent_j = self.vent[0] - 1 if self.vent is not None and t >= self.vent[1] - 1e-12 else -1
+        _inputs_kernel(np.asarray(q, dtype=float), frames.O, frames.A, m.arrays.body, m._sg,
+                       m._lg, self._iu, self.theta_0, self._dz_file,
+                       -1.0 if self.dead_zone is None else float(self.dead_zone), vent_j,
+                       self._theta_vent, u)
+        return u
 
     def inputs_from(self, d_A: np.ndarray, theta: np.ndarray, t: float = 0.0) -> np.ndarray:
         """Network input vector from d_A [m] and theta_L [rad] (4 each) at time t [s]."""
@@ -246,8 +293,12 @@ class AirVehicleCoupling:
         the force linearised about the deflection d* of ``u_star``, with the closed-spring
         stiffness, or (``equilibrated``) with that of the spring and its reservoir together
         (the orifice has equalised their pressures)."""
-        F, k = self._fk(y, u_star, True, self._V_res if equilibrated else None)
-        return F - k * self.d_A_of(u_star), k
+        F, k = np.empty(4), np.empty(4)
+        _linearised_kernel(np.asarray(y, dtype=float), np.asarray(u_star, dtype=float),
+                           self.net.arrays, self._nn, self._iu, self._node_a_arr,
+                           float(self.P_at), *self._sp_args,
+                           self._V_res if equilibrated else self._V_zero, F, k)
+        return F, k
 
     def initial_state(self, u0: np.ndarray, F_target: np.ndarray) -> np.ndarray:
         """Air state whose springs carry F_target [N] (4) at the deflections of u0, reservoirs
