@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from . import track_kernel as tk
 from .constants import g
 
 R_MIN = 50.0  # [m] smallest radius accepted
@@ -139,7 +140,9 @@ class Track:
     All per-element laws (start positions, curvature and cant ramps, speed ramps, heading and
     position at the element starts) are tabulated once at construction; a query finds its
     element by bisection on the start positions, so its cost does not grow with the route.
-    Scalar ``s`` (a Python or numpy float) takes a pure-Python path for ``speed``,
+    Frames (``frame``, ``frame_data``, ``position``, ``body_frames``) run one compiled kernel
+    (:mod:`solver.track_kernel`) on a table of these laws, with no Python loop over points or
+    elements; scalar ``s`` (a Python or numpy float) takes a pure-Python path for ``speed``,
     ``curvature``, ``cant`` and ``element_index``. ``elements`` must not be changed in place
     after construction (build a new Track instead).
     """
@@ -225,11 +228,16 @@ class Track:
         self._cos0 = np.array([math.cos(p) for p in self._psi0[:n]])
         self._sin0 = np.array([math.sin(p) for p in self._psi0[:n]])
         self._s0_in = self._s0[1:n].copy()  # inner boundaries: element = searchsorted(right)
-        # One row per quantity, one column per element: a query gathers its columns at once.
-        self._tab = np.array([
-            self._s0[:n], L, k0, self._dkap, c0, self._dcant, self._psi0[:n], self._psi2,
-            self._cos0, self._sin0, self._xy0[:n, 0], self._xy0[:n, 1], self._geo,
-        ], dtype=float)
+        # The compiled kernels' table: one row per quantity (track_kernel.ROWS), one column
+        # per element.
+        rows = {
+            "s0": self._s0[:n], "L": L, "k0": k0, "dkap": self._dkap, "c0": c0,
+            "dcant": self._dcant, "psi0": self._psi0[:n], "psi2": self._psi2,
+            "cos0": self._cos0, "sin0": self._sin0, "x0": self._xy0[:n, 0],
+            "y0": self._xy0[:n, 1], "geo": self._geo,
+            "dk": [(e.kappa1 - e.kappa0) / e.length for e in els], "n_pan": self._n_pan,
+        }
+        self._tab = np.ascontiguousarray([np.asarray(rows[r], dtype=float) for r in tk.ROWS])
 
     # -- element lookup -----------------------------------------------------------------------
     @property
@@ -322,7 +330,9 @@ class Track:
         return self._psi0[i] + self._k0[i] * u + self._psi2[i] * u**2
 
     def _local_xy(self, i: int, u: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Position after running u [m] into element i, in the element's start frame."""
+        """Position after running u [m] into element i, in the element's start frame (numpy;
+        builds the element-start positions at construction, the queries run the same law in
+        :func:`solver.track_kernel._local_xy`)."""
         e = self.elements[i]
         k0, dk = e.kappa0, (e.kappa1 - e.kappa0) / e.length
         if dk == 0.0:
@@ -344,37 +354,21 @@ class Track:
             y += half * (np.sin(psi) @ _GL_W)
         return x, y
 
-    def _xy(self, i: np.ndarray, u: np.ndarray, g: np.ndarray | None = None
-            ) -> tuple[np.ndarray, np.ndarray]:
-        """Global (x, y) [m] at u [m] into elements i (1-D arrays; g: their ``_tab`` columns):
-        straight and circular elements in closed form for all points at once, each clothoid
-        touched on its own (the same arithmetic as ``_local_xy`` element by element)."""
-        if g is None:
-            g = self._tab.take(i, axis=1)
-        k0, c, s_, x0, y0, geo = g[2], g[8], g[9], g[10], g[11], g[12]
-        dx = u.copy()
-        dy = np.zeros_like(u)
-        kinds = set(geo.tolist())
-        if 1.0 in kinds:  # circular arcs
-            arc = geo == 1.0
-            if len(kinds) == 1:
-                dx = np.sin(k0 * u) / k0
-                dy = (1.0 - np.cos(k0 * u)) / k0
-            else:
-                ka, ua = k0[arc], u[arc]
-                dx[arc] = np.sin(ka * ua) / ka
-                dy[arc] = (1.0 - np.cos(ka * ua)) / ka
-        if 2.0 in kinds:  # clothoids
-            for j in dict.fromkeys(i[geo == 2.0].tolist()):  # each clothoid once, in order
-                m = i == j
-                dx[m], dy[m] = self._local_xy(j, u[m])
-        return x0 + c * dx - s_ * dy, y0 + s_ * dx + c * dy
+    def _frames(self, s: Any) -> tuple[np.ndarray, ...]:
+        """(origin (n, 3) [m], rotation (n, 3, 3), kappa (n,) [1/m], phi_t (n,) [rad]) at the
+        arc lengths s [m] (any shape, flattened; clipped to the route)."""
+        flat = np.ascontiguousarray(s, dtype=float).ravel()
+        n = flat.size
+        out = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty(n), np.empty(n)
+        if not tk.frame_points(flat, self._tab, self.contact_distance, self._length, *out):
+            raise ValueError("s must be finite")
+        return out
 
     def position(self, s: Any) -> tuple[np.ndarray, np.ndarray]:
         """Global position (x, y) [m] of the centre line at arc length s [m]."""
-        s, i, u = self._locate(s)
-        x, y = self._xy(np.atleast_1d(i).ravel(), np.atleast_1d(u).ravel())
-        return x.reshape(s.shape), y.reshape(s.shape)
+        shape = np.shape(s)
+        O = self._frames(s)[0]
+        return O[:, 0].reshape(shape), O[:, 1].reshape(shape)
 
     def frame(self, s: Any) -> tuple[np.ndarray, np.ndarray]:
         """Track frame at s: origin [m] shape (..., 3) and rotation matrix shape (..., 3, 3).
@@ -383,31 +377,35 @@ class Track:
         global coordinates: R = Rz(psi_t) Rx(-phi_t). The origin is on the centre line at
         rail level (z = 0; no vertical alignment).
         """
-        x, y = self.position(s)
-        origin = np.stack([x, y, np.zeros_like(x)], axis=-1)
-        return origin, track_rotation(self.heading(s), self.cant_angle(s))
+        shape = np.shape(s)
+        O, A = self._frames(s)[:2]
+        return O.reshape(shape + (3,)), A.reshape(shape + (3, 3))
 
     def frame_data(self, s: Any) -> tuple[np.ndarray, ...]:
         """(origin (n, 3) [m], rotation (n, 3, 3), kappa [1/m], phi_t [rad]) at s [m] (1-D), in
-        one element lookup: the fast path for per-step use (same values as the single calls)."""
-        s, i, u = self._locate(np.atleast_1d(s))
-        g = self._tab.take(i, axis=1)
-        L, k0, dkap, c0, dcant, psi0, psi2 = g[1:8]
-        f = u / L
-        kappa = k0 + dkap * f
-        phi = np.arcsin((c0 + dcant * f) / self.contact_distance)
-        psi = psi0 + k0 * u + psi2 * u**2
-        x, y = self._xy(i, u, g)
-        origin = np.zeros((u.size, 3))
-        origin[:, 0], origin[:, 1] = x, y
-        return origin, track_rotation(psi, phi), kappa, phi
+        one compiled pass: the fast path for per-step use (same values as the single calls)."""
+        return self._frames(np.atleast_1d(s))
+
+    def body_frames(self, s_c: float, x_off: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Frames of bodies at arc offsets x_off (n,) [m] from s_c [m], in one compiled call:
+        (origin (n, 3) [m], rotation (n, 3, 3), kappa (n,) [1/m], phi_t (n,) [rad], arc
+        positions s_c + x_off (n,) [m]). Beyond the route ends a frame continues straight
+        along the end tangent (curvature and cant of the end)."""
+        n = x_off.shape[0]
+        out = np.empty((n, 3)), np.empty((n, 3, 3)), np.empty(n), np.empty(n), np.empty(n)
+        if not tk.body_frames(float(s_c), x_off, self._tab, self.contact_distance,
+                              self._length, *out):
+            raise ValueError("s must be finite")
+        return out
 
     def speed(self, s: Any) -> np.ndarray:
         """Speed V(s) [m/s]: the element's set speed, with linear ramps (see ``speed_ramp``)."""
+        scalar = isinstance(s, float) or type(s) is int
         if self._V_const is not None:  # one speed everywhere: no ramps
-            s = np.asarray(s, dtype=float)
+            if scalar:
+                return np.array(self._V_const)
             return np.full(np.shape(s), self._V_const)
-        if isinstance(s, float) or type(s) is int:
+        if scalar:
             i, u = self._locate1(float(s))
             v = V_i = self._V_l[i]
             if self._up_l[i] and u < self._lr_up_l[i]:  # speed up at the start of element i

@@ -63,17 +63,10 @@ def track_frames(track: Any, s_c: float, x_off: np.ndarray, V: float | None = No
     """Frames of the bodies on a :class:`solver.track.Track` with the carbody at s_c [m].
 
     Positions beyond the ends of the track continue straight along the end tangents. V [m/s]
-    defaults to the track speed at s_c.
+    defaults to the track speed at s_c. One compiled call (:meth:`Track.body_frames`).
     """
-    s_raw = s_c + np.asarray(x_off, dtype=float)
-    L = track.length
-    v = s_raw.tolist()
-    # all on the track (the usual case): clipping would return s_raw itself
-    s = s_raw if v and min(v) >= 0.0 and max(v) <= L else np.clip(s_raw, 0.0, L)
-    O, A, kappa, phi = track.frame_data(s)
-    O = O + A[:, :, 0] * (s_raw - s)[:, None]
+    x = x_off if type(x_off) is np.ndarray and x_off.dtype == np.float64 else np.asarray(
+        x_off, dtype=float)
+    O, A, kappa, phi, s = track.body_frames(s_c, x)
     V_ = float(track.speed(s_c)) if V is None else float(V)
-    return BodyFrames(
-        O=np.ascontiguousarray(O, dtype=float), A=np.ascontiguousarray(A, dtype=float),
-        kappa=kappa, phi_t=phi, V=V_, s=s_raw,
-    )
+    return BodyFrames(O=O, A=A, kappa=kappa, phi_t=phi, V=V_, s=s)
