@@ -41,6 +41,7 @@ G_C_REF = 1.500  # [m] contact-line distance that limit is given on (EN 13803)
 UNLOADING_LIMIT = 0.6  # [-] usual quasi-static wheel-unloading limit dQ/Q_0 (EN 14363, twist)
 LIFT_FRACTION = 0.05  # [-] a wheel below this part of Q_0 at a solver stop is lifting
 PROBE_STEPS = 16  # sub-steps of the failed step walked again to find the stop's cause
+PROBE_HALVINGS = 4  # a failed sub-step is halved this many times before the walk ends
 
 WHEELS = tuple(f"wheel{i}{sd}" for i in range(1, 5) for sd in "lr")
 
@@ -125,24 +126,32 @@ def locate_stop(err: ConvergenceError, advance: Callable[..., dict[str, Any]], r
 
     ``state`` = (s, q, q_prev, h_prev, y, u, t) is the last solved step, ``ds`` [m] the step
     that failed. That step is walked again in PROBE_STEPS sub-steps (``advance`` without
-    halving), each recorded in ``run``, until one fails; then :func:`wheel_lift` judges the
-    recorded rows.
+    halving), each recorded in ``run``; a failed sub-step is halved up to PROBE_HALVINGS times
+    (near the limit the equilibrium may exist a little further), then the walk ends and
+    :func:`wheel_lift` judges the rows recorded since the last solved step.
     """
     s, q, q_prev, h_prev, y, u, t = state
     d = ds / PROBE_STEPS
+    d_min = ds / PROBE_STEPS / 2**PROBE_HALVINGS
+    s_end = s + ds
     cause: Exception = err
-    for _ in range(PROBE_STEPS):
+    n0 = len(run.buf)
+    while s < s_end - 1e-9:
         try:
-            out = advance(run, stepper, track, s, d, q, q_prev, h_prev, y, u, t, depth=99)
+            out = advance(run, stepper, track, s, min(d, s_end - s), q, q_prev, h_prev, y, u,
+                          t, depth=99)
         except ConvergenceError as exc:
             cause = exc
-            break
+            if d / 2 < d_min:
+                break
+            d /= 2  # closer to the limit: the equilibrium may still exist a little further
+            continue
         q_prev, h_prev = q, out["h_v"]
         q, y, u, t, s = out["q"], out["y"], out["u"], out["t"], out["s"]
         run.record(t, s, q, out["diag"], out["fr"], y, u)
     n = len(run.buf)
     ch = {k: np.concatenate([a[k][:1], b[k]])
-          for a in (run.channels(0, 1),) for b in (run.channels(max(n - 2, 0)),)
+          for a in (run.channels(0, 1),) for b in (run.channels(max(min(n0, n - 2) - 1, 0)),)
           for k in ("s", "t", *(f"{w}.q" for w in WHEELS))}
     lift = wheel_lift(ch, True, run.model.arrays.x_off[3:7])
     where = f"stopped at s = {s:.2f} m, t = {t:.2f} s"
