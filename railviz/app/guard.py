@@ -13,7 +13,10 @@ input's range, and for dropdowns one of the offered options. Anything else is dr
 Inputs of a tab's own GUI (``client.gui``, one per browser tab) are checked the same way on that
 tab's connection. A number that is only outside the input's range (a value typed into a
 slider's box) is dropped too, and reported to ``on_refused(client_id, handle, value)`` so the
-page can say why at the field.
+page can say why at the field; the tab's input is set back to the value the app still has (the
+last valid one). The browser clamps a slider's box to the slider's end when it loses focus and
+sends that end: that echo of a refused value (the clamped value, within :data:`ECHO_SECONDS` of
+the refusal, before any other update of the input) is dropped as well, so it starts no run.
 
 This uses viser 1.1's websocket server hooks (its connect callbacks and its incoming-message
 dispatch), without changing viser itself.
@@ -23,6 +26,7 @@ from __future__ import annotations
 
 import asyncio
 import math
+import time
 import urllib.parse
 from collections.abc import Callable, Iterable
 from typing import Any
@@ -33,6 +37,7 @@ from viser import _messages
 __all__ = ["OriginGuard", "origin_allowed", "out_of_range", "valid_update"]
 
 LOOPBACK = ("127.0.0.1", "localhost", "::1")
+ECHO_SECONDS = 1.5  # [s] a slider box's clamp-on-blur of a refused value arrives within this
 
 
 def _host_name(netloc: str) -> str:
@@ -93,6 +98,13 @@ def out_of_range(handle: Any, updates: dict[str, Any]) -> float | None:
     return None
 
 
+def _restore(handle: Any) -> None:
+    """Send ``handle``'s current value to its GUI's clients again (viser only sends changes)."""
+    impl = handle._impl
+    impl.gui_api._websock_interface.queue_message(
+        _messages.GuiUpdateMessage(impl.uuid, {"value": impl.value}))
+
+
 class OriginGuard:
     """Installed on a :class:`viser.ViserServer` right after it starts.
 
@@ -116,7 +128,9 @@ class OriginGuard:
         self.bound_host = bound_host
         self.allowed = tuple(allowed)
         self.refused: list[str] = []  # origins refused (for tests and logs)
+        self.echoes = 0  # clamp echoes of refused values dropped (for tests)
         self._rejected: set[int] = set()
+        self._clamped: dict[tuple[int, str], tuple[float, float]] = {}  # -> (clamped, time)
         ws = server._websock_server
         self._ws = ws
         dispatch = ws._handle_incoming_message
@@ -135,14 +149,26 @@ class OriginGuard:
 
     def _check(self, client_id: int, handle: Any, message: Any) -> bool:
         updates = dict(message.updates)
+        key = (client_id, str(message.uuid))
+        echo = self._clamped.pop(key, None)
         if valid_update(handle, updates):
+            if echo is not None and updates["value"] == echo[0] \
+                    and time.monotonic() - echo[1] < ECHO_SECONDS:
+                self.echoes += 1  # the box clamped a refused value on blur: not the user's value
+                _restore(handle)
+                return False
             return True
         value = out_of_range(handle, updates)
-        if value is not None and self.on_refused is not None:
-            try:
-                self.on_refused(client_id, handle, value)
-            except Exception:  # a report must never break the connection
-                pass
+        if value is not None:
+            lo, hi = getattr(handle, "min", None), getattr(handle, "max", None)
+            clamped = min(max(value, lo if lo is not None else value), hi if hi is not None else value)
+            self._clamped[key] = (clamped, time.monotonic())
+            _restore(handle)  # the box shows the value the app still has again
+            if self.on_refused is not None:
+                try:
+                    self.on_refused(client_id, handle, value)
+                except Exception:  # a report must never break the connection
+                    pass
         return False
 
     def _client_scope(self, client: Any) -> None:

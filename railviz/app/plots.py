@@ -132,19 +132,14 @@ def _rgb(c: tuple[int, int, int]) -> str:
     return f"rgb({c[0]},{c[1]},{c[2]})"
 
 
-def _scales(data: list[np.ndarray]) -> tuple[tuple[float, float], tuple[float, float]]:
-    """(x range, y range) of a plot's data (x, shading, cursor, then the y series): x as it
-    spans, y over the y series (a dead-zone band included) with 5 % margins; (0, 1) where there
-    is nothing finite."""
-    x = data[0][np.isfinite(data[0])]
-    xr = (float(x.min()), float(x.max())) if x.size and np.ptp(x) > 0 else (0.0, 1.0)
-    ys = [d[np.isfinite(d)] for d in data[3:]]
-    y = np.concatenate(ys) if ys else np.zeros(0)
-    if not y.size:
-        return xr, (0.0, 1.0)
-    lo, hi = float(y.min()), float(y.max())
-    pad = 0.05 * (hi - lo) if hi > lo else max(abs(hi) * 0.05, 1e-3)
-    return xr, (float(f"{lo - pad:.6g}"), float(f"{hi + pad:.6g}"))
+# The x range is set by the app only when the run's extent changes (a new track or rig
+# programme; a failed run's end); viser's uplot keeps a user's zoom (drag on the plot; a
+# double-click goes back to the whole range) across data pushes with the same x range, and on
+# every push uPlot re-fits the auto y scale to the data inside the x window shown. The y range
+# is never set by the app.
+def _x_scales(x0: float, x1: float) -> dict[str, up.Scale]:
+    return {"x": up.Scale(time=False, auto=False, range=(x0, x1)), "y": up.Scale(auto=True),
+            "el": up.Scale(auto=False, range=(0.0, 1.0))}
 
 
 class PlotSlot:
@@ -155,11 +150,11 @@ class PlotSlot:
         self.group = group
         self.picker = gui.add_dropdown(f"Plot {order}", tuple(GROUPS), initial_value=group)
         self.structure: tuple[Any, ...] = ()
-        self.scales: tuple[tuple[float, float], tuple[float, float]] | None = None
+        self.x_range: tuple[float, float] = (0.0, 1.0)
         self.handle = gui.add_uplot(  # never empty x data: see PlotPanels._fill
             (np.array([0.0, 1.0]), np.full(2, np.nan)), (up.Series(label="x"), up.Series(label="-")),
-            title=group, scales={"x": up.Scale(time=False, auto=True), "y": up.Scale(auto=True)},
-            legend=up.Legend(show=True, live=False), aspect=2.2,
+            title=group, scales=_x_scales(0.0, 1.0), legend=up.Legend(show=True, live=False),
+            aspect=2.2,
         )
         self.picker.on_update(self._picked)
 
@@ -200,6 +195,9 @@ class PlotPanels:
         self.baseline: Any = None
         self.baseline_label = ""
         self.cursor: float | None = None  # in the shown run's own axis (s [m] or t [s])
+        self.note = ""  # added to every title (e.g. a partial run's mark)
+        self.extent: tuple[float, float] | None = None  # s [m] or t [s] range of a run going
+        self.sign: int | None = None  # curve direction of a run going
         self.slots = [PlotSlot(self, server.gui, g, k + 1) for k, g in enumerate(groups)]
 
     @property
@@ -218,12 +216,18 @@ class PlotPanels:
         self.refresh()
 
     def refresh(self) -> None:
-        self.show(self.sol)
+        self.show(self.sol, self.extent, self.sign)
 
-    def show(self, sol: Any) -> None:
-        """Fill every slot from ``sol`` (None or an empty Solution clears them)."""
+    def show(self, sol: Any, extent: tuple[float, float] | None = None,
+             sign: int | None = None) -> None:
+        """Fill every slot from ``sol`` (None or an empty Solution clears them).
+
+        While ``sol`` is the part of a run solved so far: ``extent`` is the s [m] (t [s] on the
+        rig) range of the whole run (the x axis spans it) and ``sign`` its curve direction (+1
+        left, -1 right, 0 mixed: the inner/outer labels), so the plots keep their layout (and a
+        user's zoom) while the run goes. None for a finished run: its data say both."""
         self.updates += 1
-        self.sol = sol
+        self.sol, self.extent, self.sign = sol, extent, sign
         with self.server.atomic():
             for slot in self.slots:
                 self._fill(slot, sol)
@@ -243,7 +247,7 @@ class PlotPanels:
             kind, k = axis_of(sol)
             ref = sol["rig.bogie_yaw"] if kind == "t" and "rig.bogie_yaw" in sol else (
                 sol["track.kappa"] if "track.kappa" in sol and kind != "t" else None)
-            sign = curve_sign(ref)
+            sign = curve_sign(ref) if self.sign is None else self.sign
             keep = _thin(len(sol), self.max_points)
             xc = _x(sol, keep)
             xs = [xc]
@@ -294,6 +298,8 @@ class PlotPanels:
             title += f" · dashed: baseline {self.baseline_label}".rstrip()
         elif self.baseline is not None and sol is not None:
             title += " · baseline not comparable (other x axis)"
+        if self.note and sol is not None and len(sol):
+            title += f" · {self.note}"
         structure = (slot.group, kind, sign, len(bl), title, g.band and float(self.dead_zone()))
         h = slot.handle
         if structure != slot.structure:
@@ -308,13 +314,17 @@ class PlotPanels:
         if x.size < 2:  # viser's uplot keeps the x zoom relative to the data's x span: an empty
             # (or one-point) x makes that NaN for good, and later runs draw nothing
             data = [np.array([0.0, 1.0])] + [np.full(2, np.nan) for _ in data[1:]]
-        scales = _scales(data)
-        if scales != slot.scales:
-            # explicit ranges from the data: viser's uplot neither re-ranges y on a data push nor
-            # reliably follows a new x span when a tab's plot is filled after it was created
-            slot.scales = scales
-            (x0, x1), (y0, y1) = scales
-            h.scales = {"x": up.Scale(time=False, auto=False, range=(x0, x1)),
-                        "y": up.Scale(auto=False, range=(y0, y1)),
-                        "el": up.Scale(auto=False, range=(0.0, 1.0))}
+        x_range = self._x_range(sol, data[0], k)
+        if x_range != slot.x_range:  # a new extent: the chart is rebuilt (and a zoom ends)
+            slot.x_range = x_range
+            h.scales = _x_scales(*x_range)
         h.data = tuple(np.asarray(d, dtype=float) for d in data)
+
+    def _x_range(self, sol: Any, x: np.ndarray, k: float) -> tuple[float, float]:
+        """The x range of a plot: the whole run while it goes (:attr:`extent`, in SI), the data
+        of a finished run."""
+        fin = x[np.isfinite(x)]
+        lo, hi = (float(fin.min()), float(fin.max())) if fin.size and np.ptp(fin) > 0 else (0.0, 1.0)
+        if self.extent is not None and sol is not None:
+            lo, hi = min(lo, self.extent[0] * k), max(hi, self.extent[1] * k)
+        return (float(f"{lo:.9g}"), float(f"{hi:.9g}"))

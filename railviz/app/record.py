@@ -5,9 +5,10 @@ file with the edits applied (the same dotted keys as ``railviz run --set``) and 
 inlined, so the file stands alone. The app runs exactly that file (:func:`load_record`), so a
 saved bundle is what ``railviz run scenario.toml`` writes: :func:`write_bundle` puts
 ``scenario.toml``, ``solution.parquet``, ``summary.json``, the figures and ``recording.rrd``
-into a folder, with the Parquet metadata set the way ``railviz run`` sets it (run from the
-bundle folder, ``railviz run scenario.toml --no-zero-offset`` reproduces ``solution.parquet``
-byte for byte); :func:`zip_folder` packs it for the browser download.
+into a folder, with the Parquet metadata set the way ``railviz run`` sets it (the scenario
+file by its name, ``scenario.toml``: ``railviz run <bundle>/scenario.toml --no-zero-offset``
+reproduces ``solution.parquet`` byte for byte from any working folder); :func:`zip_folder`
+packs it for the browser download.
 """
 
 from __future__ import annotations

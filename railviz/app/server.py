@@ -74,8 +74,8 @@ class RailvizApp:
     debounce : float
         Quiet time after a slider change before the run starts [s].
     ui_interval : float
-        Smallest time between live plot/scene updates during a run [s] (light mode: at least
-        0.5 s for plots and 1 s for the scene).
+        Smallest time between live plot/scene updates during a run [s] (default 0.5 s; light
+        mode: at least 0.5 s for plots and 1 s for the scene). The finished run is always drawn.
     run_on_start : bool
         Run the initial scenario at once (in each new tab).
     allow_origins : sequence of str
@@ -98,7 +98,7 @@ class RailvizApp:
         light: bool = False,
         export_dir: str | Path = "exports",
         debounce: float = 0.25,
-        ui_interval: float = 0.1,
+        ui_interval: float = 0.5,
         run_on_start: bool = True,
         verbose: bool = False,
         allow_origins: tuple[str, ...] | list[str] = (),

@@ -44,6 +44,7 @@ from railviz.app.controls import (
     validate,
 )
 from railviz.app.layout import attach_workspace
+from railviz.app.plots import KM_ROUTE, axis_of
 from railviz.app.record import change_text, field_for, scenario_text, write_bundle, zip_folder
 from railviz.app.scene import VehicleScene
 from railviz.app.worker import SolverWorker
@@ -56,6 +57,7 @@ if TYPE_CHECKING:
 __all__ = ["Session", "md_escape", "plain_failure"]
 
 COMMIT_DELAY = 0.8  # [s] pause in typing that commits a text field (viser sends no blur)
+SCRUB_LABELS = {"km": "Position [km]", "m": "Position [m]", "t": "Time [s]"}  # as the plots' x
 
 
 def md_escape(text: str) -> str:
@@ -67,29 +69,46 @@ def md_escape(text: str) -> str:
 
 
 def _where(status: str, sol: Solution | None) -> str:
+    """Where a run stopped, in the plots' unit: s in km on routes, in m on a single curve, t in s
+    on the rig (from the status text, else the last row)."""
+    kind, k = axis_of(sol) if sol is not None and len(sol) else ("m", 1.0)
     m = re.search(r"s = (-?[\d.]+) m", status)
     t = re.search(r"t = (-?[\d.]+) s", status)
-    rig = sol is not None and len(sol) > 0 and float(np.ptp(sol["s"])) == 0.0
+    rig = kind == "t" and sol is not None and len(sol) > 0
     if m and not rig:
-        return f"at s = {float(m.group(1)):.1f} m"
+        s = float(m.group(1))
+        return f"at s = {s / 1e3:.3f} km" if kind == "km" else f"at s = {s:.1f} m"
     if t:
         return f"at t = {float(t.group(1)):.1f} s"
     if sol is not None and len(sol):
-        return (f"at t = {float(sol['t'][-1]):.1f} s" if rig else f"at s = {float(sol['s'][-1]):.1f} m")
+        if rig:
+            return f"at t = {float(sol['t'][-1]):.1f} s"
+        s = float(sol["s"][-1])
+        return f"at s = {s / 1e3:.3f} km" if kind == "km" else f"at s = {s:.1f} m"
     return "at the start"
 
 
+def _wheel_words(name: str) -> str:
+    """``wheel1l`` -> ``the left wheel of axle 1``."""
+    return f"the {'left' if name.endswith('l') else 'right'} wheel of axle {name[5]}"
+
+
 def plain_failure(status: str, sol: Solution | None) -> str:
-    """What a failed run means physically, and where (s on a track, t on the rig)."""
+    """What a failed run means physically, and where (s on a track, t on the rig), in plain
+    words (no channel or key names)."""
     where = _where(status, sol)
+    named = sorted(set(re.findall(r"\((wheel[1-4][lr])\b", status)))
+    low: list[str] = []
     if sol is not None and len(sol):
         loads = {n: float(sol[n][-1]) for n in sol.channels if n.startswith("wheel") and n.endswith(".q")}
         q0 = {n: float(sol[n][0]) for n in loads}
-        low = [n for n, q in loads.items() if q0[n] > 0 and q <= 0.05 * q0[n]]
-        if low or "M_x" in status or "roll" in status:
-            wheels = ", ".join(sorted(n.split(".")[0] for n in low)) or "the inner wheels"
-            return (f"The inner wheels lift (overturning) {where}: the wheel load of {wheels} "
-                    "reaches zero, so the vehicle cannot run this fast on this curve.")
+        low = [n.split(".")[0] for n, q in loads.items() if q0[n] > 0 and q <= 0.05 * q0[n]]
+    wheels = named or sorted(low)
+    if wheels or "wheel lift" in status or "roll over" in status:
+        which = " and ".join(_wheel_words(w) for w in wheels) or "the inner wheels"
+        return (f"Wheel lift {where}: the load on {which} falls to zero, the wheel lifts off the "
+                "rail and the vehicle would overturn, so the run cannot go on. Lower the speed "
+                "(or change the curve) and run again.")
     if "did not converge" in status:
         return (f"The solver found no balanced state of the vehicle {where} (the forces cannot "
                 "be balanced with these inputs).")
@@ -149,6 +168,8 @@ class Session:
         self._live: list[Solution] = []
         self._live_run = 0
         self._last_ui = self._last_scene = 0.0
+        self._progress_pct = 0.0
+        self.live_redraws: list[float] = []  # seconds of each redraw during the current run
         self._lock = threading.RLock()
         self._records: dict[int, dict[str, Any]] = {}  # run id -> record
         self._pending_record: dict[str, Any] | None = None
@@ -156,6 +177,8 @@ class Session:
         self._base: dict[str, Any] = {}
         self._closed = False
         self._tmp = Path(tempfile.mkdtemp(prefix="railviz-tab-"))
+        self._scrub_scale = 1.0  # replay slider unit per SI unit (1e-3 on routes: km)
+        self._extent: tuple[Any, int | None] = (None, None)  # x range, curve sign of the run going
         gui = owner.gui
         label_dz = _dead_zone_for(app.scenarios[initial])
         self.controls: Controls = build_controls(gui, app.scenarios, initial, label_dz)
@@ -253,7 +276,7 @@ class Session:
         if event.client_id is None:
             return
         self._play.clear()
-        self.show_position(float(self.controls.scrub.value))
+        self.show_position(float(self.controls.scrub.value) / self._scrub_scale)
 
     def refused_value(self, handle: Any, value: float) -> None:
         """A number outside an input's range was typed (dropped by the guard): say so there."""
@@ -269,7 +292,7 @@ class Session:
                    "(the valve would be open from the start).")
         else:
             msg = f"{value:g} is outside the allowed range {handle.min:g} to {handle.max:g}."
-        self.refuse({name: msg})
+        self.refuse({name: msg}, dropped=True)
 
     # -- actions (also called by tests and the bench) -------------------------------------------------
     def commit(self) -> bool:
@@ -346,18 +369,22 @@ class Session:
 
     def request_run(self, immediate: bool) -> bool:
         """Check the inputs and hand the run to the worker; False if refused."""
+        t_request = time.perf_counter()
         rec = self._check_inputs()
         if rec is None:
             return False
+        rec["t_request"] = t_request  # [s] perf_counter when the change reached the app
         self._pending_record = rec
         self.worker.submit(rec["scenario"], immediate=immediate)
         if immediate:
             self._status(f"Starting **{md_escape(rec['name'])}** ...")
         return True
 
-    def refuse(self, errors: dict[str, str]) -> None:
+    def refuse(self, errors: dict[str, str], dropped: bool = False) -> None:
         """Show why the inputs were refused (at their fields); drop queued runs; keep the run
-        on screen."""
+        on screen. ``dropped``: the value never reached the input (a slider's box, set back to
+        its last valid value by the guard), so the inputs are still good and a run going on
+        goes on."""
         for name, msg in errors.items():
             label = LABELS.get(name, name.upper() if name.startswith("lv") else name)
             self.messages.append(msg if msg.startswith(f"{label}:") else f"{label}: {msg}")
@@ -365,8 +392,12 @@ class Session:
             if note is not None:
                 note.content = f"**⚠ {md_escape(msg)}**"
                 note.visible = True
-        self.worker.cancel()
         fields = ", ".join(LABELS.get(n, n.upper()) for n in errors)
+        if dropped:
+            self._status(f"**Not run:** {md_escape(fields)} keeps its last valid value (the "
+                         "message is below the field).")
+            return
+        self.worker.cancel()
         self._status(f"**Not run:** check {md_escape(fields)} (the message is below the field). "
                      "The last run is still shown.")
         self._redisplay_last()
@@ -429,7 +460,8 @@ class Session:
             c.vehicle.value = sc.vehicle
         c.creep_law.value = d["creep_law"]
         c.mu.value = d["mu"]
-        c.scrub.label = "Time [s]" if sc.is_rig else "Position [m]"
+        c.scrub.label = SCRUB_LABELS["t" if sc.is_rig else (
+            "km" if sc.track is not None and sc.track.length >= KM_ROUTE else "m")]
         file_vals = {"radius": c.radius.value, "direction": c.direction.value, "cant_mm": c.cant.value,
                      "transition_length": c.transition.value, "curve_length": c.curve.value,
                      "speed_kmh": float(c.speed.value),
@@ -454,11 +486,15 @@ class Session:
             self._live_run = run_id
             self._last_ui = 0.0
             self._last_scene = 0.0
+            self._progress_pct = 0.0
+            self.live_redraws = []
             rec = self._pending_record if self._pending_record and \
                 self._pending_record["scenario"] is scenario else None
             if rec is not None:
                 self._records[run_id] = rec
         self._play.clear()
+        self.plots.note = ""
+        self._extent = _run_extent(scenario)  # (x range, curve sign) of the whole run
         self.scene.set_track(scenario.track)
         self.controls.progress.value = 0.0
         name = rec["name"] if rec else scenario.name
@@ -469,23 +505,32 @@ class Session:
                                              "ends (the plots fill as it runs).*")
 
     def _on_block(self, run_id: int, fraction: float, block: Any) -> None:
+        """A block of rows: keep it; redraw the plots at most every :attr:`ui_interval` and the
+        3-D view every :attr:`scene_interval` seconds (the finished run is always drawn, by
+        :meth:`_show_run`); move the progress bar only by whole percents."""
         now = time.perf_counter()
         with self._lock:
             if run_id != self._live_run:
                 return
             if block is not None and len(block):
                 self._live.append(block)
-            if now - self._last_ui < self.ui_interval or not self._live:
-                self.controls.progress.value = 100.0 * float(fraction)
-                return
-            self._last_ui = now
-            partial = Solution.concatenate(self._live) if len(self._live) > 1 else self._live[0]
-            self._live = [partial]
-        self.controls.progress.value = 100.0 * float(fraction)
-        self.plots.show(partial)
+            pct = float(math.floor(100.0 * float(fraction)))
+            moved, self._progress_pct = pct != self._progress_pct, pct
+            partial = None
+            if self._live and now - self._last_ui >= self.ui_interval:
+                self._last_ui = now
+                partial = Solution.concatenate(self._live) if len(self._live) > 1 else self._live[0]
+                self._live = [partial]
+        if moved:
+            self.controls.progress.value = pct
+        if partial is None:
+            return
+        t0 = time.perf_counter()
+        self.plots.show(partial, *self._extent)
         if now - self._last_scene >= self.scene_interval:
             self._last_scene = now
             self.scene.show_row(partial, len(partial) - 1, follow=bool(self.controls.follow.value))
+        self.live_redraws.append(time.perf_counter() - t0)
 
     def _show_run(self, run_id: int, sol: Solution, elapsed: float, partial: str = "") -> None:
         """Put a run on screen: plots, key figures (marked when partial), replay, 3-D pose."""
@@ -493,6 +538,7 @@ class Session:
         self.record = self._records.get(run_id)
         self.last_figures = key_figures(sol)
         self.plots.cursor = None
+        self.plots.note = f"PARTIAL: {partial}" if partial else ""
         self.plots.show(sol)
         head = f"**PARTIAL RESULT** ({md_escape(partial)})\n\n" if partial else ""
         run = self.worker.runs[run_id - 1] if 0 < run_id <= len(self.worker.runs) else None
@@ -516,8 +562,9 @@ class Session:
             self._show_run(run_id, sol, elapsed)
             self._status(f"Run {run_id} complete: {len(sol)} steps in {elapsed:.2f} s.")
         else:
-            msg = plain_failure(str(sol.meta.get("status", "")), sol)
-            self._show_run(run_id, sol, elapsed, partial="the run stopped early")
+            status = str(sol.meta.get("status", ""))
+            msg = plain_failure(status, sol)
+            self._show_run(run_id, sol, elapsed, partial=f"the run stopped {_where(status, sol)}")
             self.messages.append(msg)
             self._status(f"**Run {run_id} failed.** {md_escape(msg)} The result up to there is "
                          "shown, marked as partial.")
@@ -562,13 +609,19 @@ class Session:
         return "t", sol["t"]
 
     def _set_scrub_range(self, sol: Solution) -> None:
-        name, x = self._axis(sol)
+        """The replay slider spans the run in the plots' unit: km on routes, m on a single
+        curve, s on the rig (:attr:`_scrub_scale` converts the slider's value to SI)."""
+        kind, k = axis_of(sol)
+        _, x = self._axis(sol)
         h = self.controls.scrub
-        h.label = "Position [m]" if name == "s" else "Time [s]"
-        lo, hi = float(x[0]), float(x[-1])
-        h.min, h.max = lo, max(hi, lo + 1e-3)
-        h.step = max((hi - lo) / 1000.0, 1e-3)
-        h.value = hi
+        self._scrub_scale = k
+        h.label = SCRUB_LABELS[kind]
+        lo, hi = float(x[0]) * k, float(x[-1]) * k
+        digits = -math.floor(math.log10(max((hi - lo) / 1000.0, 1e-6)))  # 1000+ round steps
+        step = 10.0 ** -digits
+        h.min, h.max = lo, max(hi, lo + step)
+        h.step, h.precision = step, max(digits, 0)
+        h.value = h.max
 
     def show_position(self, value: float) -> None:
         """Show the run on screen at carbody position s [m] (or time t [s] for rig runs)."""
@@ -578,7 +631,8 @@ class Session:
         _, x = self._axis(sol)
         row = int(np.clip(np.searchsorted(x, value), 0, len(sol) - 1))
         self.scene.show_row(sol, row, follow=bool(self.controls.follow.value))
-        self.workspace.cursor(value, final=value >= float(self.controls.scrub.max))
+        end = float(self.controls.scrub.max) / self._scrub_scale
+        self.workspace.cursor(value, final=value >= end * (1.0 - 1e-12))
 
     def toggle_play(self) -> None:
         """Start (from the beginning if at the end) or pause the replay."""
@@ -607,7 +661,7 @@ class Session:
                 step = (h.max - h.min) * dt / self.replay_seconds
                 v = min(float(h.value) + step, float(h.max))
                 h.value = v
-                self.show_position(v)
+                self.show_position(v / self._scrub_scale)
                 if v >= h.max:
                     self._play.clear()
             except Exception:
@@ -646,6 +700,21 @@ class Session:
         link = self.app.rerun_link(self.solution)
         self.controls.files.content = f"[Open this run in the Rerun web viewer]({link})  \n`{link}`"
         return link
+
+
+def _run_extent(sc: Any) -> tuple[tuple[float, float] | None, int | None]:
+    """The s [m] range of a track run (t [s] on the rig) and its curve direction (+1 left, -1
+    right, 0 mixed or straight), before it is solved."""
+    from railviz.outputs.style import curve_sign
+
+    try:
+        if sc.track is None:
+            return (0.0, float(sc.rig.duration)), curve_sign(np.asarray(sc.rig.psi_b))
+        end = float(sc.s_end if sc.s_end is not None else sc.track.length)
+        s = np.linspace(float(sc.s_start), end, 4001)
+        return (float(sc.s_start), end), curve_sign(sc.track.curvature(s))
+    except (AttributeError, TypeError, ValueError):
+        return None, None
 
 
 def _dead_zone_for(path: str) -> float:

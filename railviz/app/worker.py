@@ -1,11 +1,12 @@
 """The solver thread of the web app: debounce, cancel, restart.
 
 GUI callbacks never solve anything: they hand a request (the Scenario to run) to
-:meth:`SolverWorker.submit` and return. One long-lived thread takes the newest request after a
-short quiet period (the debounce), runs ``simulate(scenario, progress=..., cancel=...)`` and
-reports through the callbacks below. A new request while a run is going sets that run's cancel
-event (the solver checks it between steps and returns its partial rows with status
-``"cancelled"``), and the new run starts as soon as the old one has returned. Requests that were
+:meth:`SolverWorker.submit` and return. One long-lived thread takes the newest request (the
+first one after a quiet period at once; the later ones of a burst, such as a slider being
+dragged, after a short quiet period: the debounce), runs ``simulate(scenario, progress=...,
+cancel=...)`` and reports through the callbacks below. A new request while a run is going
+sets that run's cancel event (the solver checks it between steps and returns its partial rows
+with status ``"cancelled"``), and the new run starts as soon as the old one has returned. Requests that were
 superseded during the debounce are never started, so N rapid changes end in one completed run.
 
 Callbacks (all called from the solver thread, never concurrently):
@@ -71,7 +72,8 @@ class SolverWorker:
         ``simulate(scenario, progress=..., cancel=...) -> Solution`` (the contract of
         :func:`solver.simulate`).
     debounce : float
-        Quiet time after the last request before a run starts [s].
+        Quiet time after the last request before a run starts [s]; a request that comes after at
+        least this quiet time starts at once (a single edit waits for nothing).
     on_start, on_block, on_done, on_cancelled, on_error, on_busy : callable, optional
         See the module docstring.
     slots : threading.Semaphore, optional
@@ -112,11 +114,13 @@ class SolverWorker:
     def submit(self, scenario: Any, *, immediate: bool = False) -> None:
         """Schedule a run of ``scenario``; cancels the run in progress and any older request.
 
-        ``immediate`` skips the debounce (the Run button).
+        ``immediate`` skips the debounce (the Run button); so does the first request after a
+        quiet time of at least the debounce.
         """
         now = time.perf_counter()
         with self._cond:
-            self._pending = (scenario, now, immediate)
+            leading = now - self._last_submit >= self.debounce
+            self._pending = (scenario, now, immediate or leading)
             self._last_submit = now
             if self._cancel is not None:
                 self._cancel.set()

@@ -3,8 +3,10 @@
 Output goes to ``exports/<scenario>-<timestamp>/`` (or ``--out DIR``): the folder is filled
 under a temporary name and renamed when complete, so a folder that exists is whole. A scenario
 with LV offsets is also run with zero offsets (``zero_offset.parquet``), the baseline the
-figures draw dashed. Timings go to summary.json only, so two identical runs give byte-identical
-Parquet files.
+figures draw dashed. Timings go to summary.json only, and the Parquet metadata name the
+scenario file by its file name (not the path as typed), so two identical runs give
+byte-identical Parquet files from any working folder (``railviz run <bundle>/scenario.toml``
+reproduces a web-app bundle's ``solution.parquet``).
 """
 
 from __future__ import annotations
@@ -162,7 +164,7 @@ def run(args: argparse.Namespace) -> int:
             continue
         run_sol.meta.pop("solve_time_s", None)  # timings stay out of the Parquet file
         run_sol.meta.update({"scenario": sc.name + (" (zero offset)" if run_sc is None else ""),
-                             "scenario_file": str(args.scenario), "scenario_text": sc.text,
+                             "scenario_file": args.scenario.name, "scenario_text": sc.text,
                              "overrides": {k: str(v) for k, v in overrides.items()},
                              "method": args.method, "lv_dead_zone_rad": dz})
     try:

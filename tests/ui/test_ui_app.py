@@ -266,7 +266,7 @@ def test_ui_plots_fill_while_the_run_is_going_and_replay_moves_the_vehicle(make_
     app.controls.follow.value = False
     shown: list[int] = []
     show = app.plots.show
-    app.plots.show = lambda sol: (shown.append(len(sol) if sol is not None else 0), show(sol))
+    app.plots.show = lambda sol, *a: (shown.append(len(sol) if sol is not None else 0), show(sol, *a))
     app.run_now()
     assert app.worker.wait_idle(10)
     assert len(shown) >= 3 and shown[-1] == 600  # several partial refills, then the whole run
@@ -286,6 +286,36 @@ def test_ui_plots_fill_while_the_run_is_going_and_replay_moves_the_vehicle(make_
     assert not app.session._play.is_set() and app.controls.scrub.value == app.controls.scrub.max
     np.testing.assert_array_equal(app.scene.last_pose["carbody"][0],
                                   [sol[f"carbody.pos_{a}"][-1] for a in "xyz"])
+
+
+def test_ui_live_redraws_are_throttled_and_the_finished_run_is_always_drawn(make_app, monkeypatch):
+    fake = FakeSolver(run_time=2.0, blocks=80)  # a progress block every 25 ms
+    app = make_app(fake)  # the default: plots and 3-D at most every 0.5 s while a run goes
+    assert app.session.ui_interval == 0.5 and app.session.scene_interval >= 0.5
+    shown: list[tuple[float, int]] = []
+    show = app.plots.show
+    app.plots.show = lambda sol, *a: (shown.append((time.perf_counter(), len(sol))), show(sol, *a))
+    progress: list[float] = []
+    bar = app.controls.progress
+    cls = type(bar)
+    setter = cls.value.fset  # count what is sent to the page's progress bar
+
+    def counted(self, v):
+        if self is bar:
+            progress.append(float(v))
+        setter(self, v)
+
+    monkeypatch.setattr(cls, "value", property(cls.value.fget, counted))
+    app.run_now()
+    assert app.worker.wait_idle(15)
+    monkeypatch.undo()
+    live = shown[:-1]
+    assert shown[-1][1] == 600 and app.solution is fake.returned[-1]  # the final drawing
+    assert 2 <= len(live) <= 6, live  # not one per block (80)
+    gaps = [b[0] - a[0] for a, b in zip(live, live[1:], strict=False)]
+    assert all(g >= 0.45 for g in gaps), gaps
+    assert len(app.session.live_redraws) == len(live)
+    assert len(progress) <= 102 and progress[-1] == 100.0  # whole percents only
 
 
 def test_ui_stop_cancels_the_run_and_keeps_the_last_complete_one(make_app):

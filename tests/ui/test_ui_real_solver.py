@@ -20,3 +20,36 @@ def test_app_runs_the_real_solver_on_the_default_single_curve():
         m = (s > 158.0) & (s < 242.0)
         assert np.mean(sol["wheel3l.q"][m] - sol["wheel3r.q"][m]) > 0
         assert "max_yq" in app.last_figures and app.completed
+
+
+def test_fig8_preset_pair_with_the_real_solver_pins_the_run_without_offsets():
+    import math
+
+    from conftest import wait_until
+
+    from railviz.app.compare import PRESETS
+
+    title = next(t for t in PRESETS if t.startswith("Fig. 8"))
+    with RailvizApp(simulate, port=0, light=True, run_on_start=False, per_tab=False) as app:
+        ws = app.workspace
+        assert ws.start_preset(title)
+        wait_until(lambda: len(app.completed) >= 2 and not app.worker.busy, 240, "both runs")
+        runs = app.worker.runs
+        assert [r.status for r in runs] == ["complete", "complete"], [r.message for r in runs]
+        assert runs[0].scenario.lv_offset == (0.0, 0.0, 0.0, 0.0)  # the baseline runs first
+        assert runs[1].scenario.lv_offset == tuple(math.radians(x) for x in (1.0, -1.0, -1.0, 1.0))
+        figures, base, label = ws.compare.baseline
+        cur = app.solution
+        assert cur.complete and base.complete and base is not cur
+        assert "run 1" in label and "no LV offsets" in label  # the other run is the baseline
+        assert ws.compare.awaiting is None and app.record is not None
+        # the offsets change the wheel-load imbalance left after the curve (here they reverse
+        # it on every axle): the two runs are really different
+        kf_cur, kf_base = app.last_figures["final_unbalance"], figures["final_unbalance"]
+        assert set(kf_cur) == set(kf_base) == {"1", "2", "3", "4"}
+        assert all(abs(kf_cur[a] - kf_base[a]) > 0.02 for a in kf_cur), (kf_cur, kf_base)
+        table = ws.table.content
+        assert "Baseline: run 1" in table and "| current | baseline | Δ |" in table
+        labels = [str(s["label"]) for s in app.plots.slots[0].handle.series]
+        assert sum("(baseline)" in x for x in labels) == 4  # dashed beside the current run
+        assert app.errors == [] and app.worker.errors == []

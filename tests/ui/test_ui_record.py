@@ -1,11 +1,15 @@
-"""Every run is a record: the saved bundle's scenario file reproduces the run with railviz run."""
+"""Every run is a record: the saved bundle's scenario file reproduces the run with railviz run,
+from the bundle folder or from any other working folder."""
 
 from __future__ import annotations
 
+import json
 import os
 import tomllib
 import zipfile
 from io import BytesIO
+
+import pyarrow.parquet as pq
 
 from railviz.app import RailvizApp
 from solver import simulate
@@ -30,13 +34,21 @@ def test_ui_saved_bundle_reruns_bitwise_with_railviz_run(tmp_path, run_cli):
     (bundle,) = list(folder.iterdir())
     sc = tomllib.loads((bundle / "scenario.toml").read_text())
     assert sc["track"]["elements"][2]["radius"] == 300.0
+    again = {}
     cwd = os.getcwd()
-    try:  # railviz run in the bundle folder, as its header says
-        os.chdir(bundle)
-        status, _, _ = run_cli("run", "scenario.toml", "--out", str(tmp_path / "again"),
-                               "--no-zero-offset", "--no-figures", "--quiet")
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    try:  # railviz run in the bundle folder, as its header says, and from any other folder
+        for where, path in (("inside", "scenario.toml"), ("outside", str(bundle / "scenario.toml")),
+                            ("relative", os.path.relpath(bundle / "scenario.toml", elsewhere))):
+            os.chdir(bundle if where == "inside" else elsewhere)
+            status, _, _ = run_cli("run", path, "--out", str(tmp_path / where),
+                                   "--no-zero-offset", "--no-figures", "--quiet")
+            assert status == 0
+            again[where] = (tmp_path / where / "solution.parquet").read_bytes()
     finally:
         os.chdir(cwd)
-    assert status == 0
-    again = (tmp_path / "again" / "solution.parquet").read_bytes()
-    assert again == (bundle / "solution.parquet").read_bytes()
+    saved = (bundle / "solution.parquet").read_bytes()
+    assert all(b == saved for b in again.values()), [k for k, b in again.items() if b != saved]
+    meta = json.loads(pq.read_schema(bundle / "solution.parquet").metadata[b"railviz.meta"])
+    assert meta["scenario_file"] == "scenario.toml"  # the file's name, never a path
