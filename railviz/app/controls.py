@@ -30,6 +30,7 @@ of gravity above the rail (a quasi-static estimate: the suspension's roll lowers
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -170,6 +171,7 @@ def speed_limits(radius: float, cant_mm: float, G_c: float, h_cog: float) -> tup
     return v(USUAL_DEFICIENCY_MM), v(d_hard), d_hard
 
 
+@functools.lru_cache(maxsize=32)
 def carbody_cog_height(vehicle: str) -> float:
     """Carbody centre of gravity above rail [m] from the parameter set (``[carbody] h_cog``)."""
     path = Path(vehicle) if vehicle.endswith(".toml") else _PARAMETER_SETS / f"{vehicle}.toml"

@@ -2,9 +2,11 @@
 
 Scene tree (global frame: x, y horizontal, z up; metres)::
 
-    /track/rails      both rails as line segments at +-G_c/2 in each track frame (so the outer
-                      rail of a canted curve is higher), sampled along s
-    /track/sleepers   cross segments every few metres
+    /track/rails/<k>     both rails as line segments at +-G_c/2 in each track frame (so the
+                         outer rail of a canted curve is higher), sampled along s, in pieces of
+                         at most CHUNK_M metres (the browser skips drawing the pieces out of
+                         view: a 20 km route costs about what the piece in view costs)
+    /track/sleepers/<k>  cross segments every few metres, in the same pieces
     /vehicle/<body>   boxes for carbody, bogie1-2, wheelset1-4, posed from the Solution's
                       ``<body>.pos_[xyz]`` [m] and ``<body>.quat_[wxyz]`` channels
 
@@ -36,6 +38,7 @@ WHEEL_RADIUS, WHEEL_WIDTH = 0.43, 0.13  # [m] drawn wheel disc
 
 MAX_SAMPLES = 4000  # track samples per rail
 CAMERA_OFFSET = np.array([-24.0, -16.0, 9.0])  # [m] from the carbody, in its heading frame
+CHUNK_M = 500.0  # [m] longest piece of track drawn as one scene node
 
 
 def rail_lines(track: Any, step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
@@ -60,6 +63,12 @@ def rail_lines(track: Any, step: float = 1.0) -> tuple[np.ndarray, np.ndarray]:
     w = 0.5 * track.gauge + 0.35
     sleepers = np.stack([o2 + below + w * R2[:, :, 1], o2 + below - w * R2[:, :, 1]], axis=1)
     return np.concatenate(rails), sleepers
+
+
+def _pieces(n: int, count: int) -> list[tuple[int, int]]:
+    """``count`` consecutive index ranges covering ``0 .. n`` (none empty)."""
+    edges = np.unique(np.linspace(0, n, min(count, max(n, 1)) + 1).astype(int))
+    return [(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:], strict=True) if b > a]
 
 
 def wheel_color(q: float, q0: float, mode: str) -> tuple[int, int, int]:
@@ -140,8 +149,8 @@ class VehicleScene:
                                     intensity=2.0)
         self._track_key: Any = None
         self._boxes: dict[str, Any] = {}
-        self._rails: Any = None
-        self._sleepers: Any = None
+        self._rails: list[Any] = []
+        self._sleepers: list[Any] = []
         self._grid: Any = None
         self.last_pose: dict[str, tuple[np.ndarray, np.ndarray]] = {}  # true poses
         self.exaggeration = 1.0  # displayed motion relative to the track / true motion
@@ -162,17 +171,24 @@ class VehicleScene:
         if key == self._track_key:
             return
         self._track_key = key
-        for h in (self._rails, self._sleepers, self._grid):
+        for h in (*self._rails, *self._sleepers, self._grid):
             if h is not None:
                 h.remove()
-        self._rails = self._sleepers = self._grid = None
+        self._rails, self._sleepers, self._grid = [], [], None
         if track is None:
             return
         rails, sleepers = rail_lines(track)
         sc = self.server.scene
-        self._sleepers = sc.add_line_segments("/track/sleepers", sleepers, (150, 120, 90),
-                                              thickness=0.15)
-        self._rails = sc.add_line_segments("/track/rails", rails, (60, 60, 70), thickness=0.07)
+        pieces = max(1, int(np.ceil(track.length / CHUNK_M)))
+        half = len(rails) // 2  # the first rail's segments, then the other's (same s)
+        with self.server.atomic():
+            for k, (a, b) in enumerate(_pieces(half, pieces)):
+                both = np.concatenate([rails[a:b], rails[half + a:half + b]])
+                self._rails.append(sc.add_line_segments(f"/track/rails/{k}", both, (60, 60, 70),
+                                                        thickness=0.07))
+            for k, (a, b) in enumerate(_pieces(len(sleepers), pieces)):
+                self._sleepers.append(sc.add_line_segments(
+                    f"/track/sleepers/{k}", sleepers[a:b], (150, 120, 90), thickness=0.15))
         if self.light:  # the fading grid shader is the most expensive thing to software-render
             return
         pts = rails.reshape(-1, 3)

@@ -18,7 +18,6 @@ result on screen marked as partial; Stop keeps the stopped run's last pose drawn
 from __future__ import annotations
 
 import math
-import re
 import shutil
 import tempfile
 import threading
@@ -46,6 +45,7 @@ from railviz.app.controls import (
 from railviz.app.layout import attach_workspace
 from railviz.app.plots import KM_ROUTE, axis_of
 from railviz.app.record import change_text, field_for, scenario_text, write_bundle, zip_folder
+from railviz.app.runinfo import md_escape, plain_failure, run_extent, where_stopped
 from railviz.app.scene import VehicleScene
 from railviz.app.worker import SolverWorker
 from solver import DataFileError, RailvizError, Solution, key_figures, load_scenario
@@ -57,62 +57,8 @@ if TYPE_CHECKING:
 __all__ = ["Session", "md_escape", "plain_failure"]
 
 COMMIT_DELAY = 0.8  # [s] pause in typing that commits a text field (viser sends no blur)
+PROGRESS_INTERVAL = 0.1  # [s] fewest seconds between progress-bar updates during a run
 SCRUB_LABELS = {"km": "Position [km]", "m": "Position [m]", "t": "Time [s]"}  # as the plots' x
-
-
-def md_escape(text: str) -> str:
-    """Text shown literally inside markdown (file names like ``<web app>``, keys like ``h_v``)."""
-    out = text.replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
-    for ch in "\\`*_[]|#":
-        out = out.replace(ch, "\\" + ch)
-    return out
-
-
-def _where(status: str, sol: Solution | None) -> str:
-    """Where a run stopped, in the plots' unit: s in km on routes, in m on a single curve, t in s
-    on the rig (from the status text, else the last row)."""
-    kind, k = axis_of(sol) if sol is not None and len(sol) else ("m", 1.0)
-    m = re.search(r"s = (-?[\d.]+) m", status)
-    t = re.search(r"t = (-?[\d.]+) s", status)
-    rig = kind == "t" and sol is not None and len(sol) > 0
-    if m and not rig:
-        s = float(m.group(1))
-        return f"at s = {s / 1e3:.3f} km" if kind == "km" else f"at s = {s:.1f} m"
-    if t:
-        return f"at t = {float(t.group(1)):.1f} s"
-    if sol is not None and len(sol):
-        if rig:
-            return f"at t = {float(sol['t'][-1]):.1f} s"
-        s = float(sol["s"][-1])
-        return f"at s = {s / 1e3:.3f} km" if kind == "km" else f"at s = {s:.1f} m"
-    return "at the start"
-
-
-def _wheel_words(name: str) -> str:
-    """``wheel1l`` -> ``the left wheel of axle 1``."""
-    return f"the {'left' if name.endswith('l') else 'right'} wheel of axle {name[5]}"
-
-
-def plain_failure(status: str, sol: Solution | None) -> str:
-    """What a failed run means physically, and where (s on a track, t on the rig), in plain
-    words (no channel or key names)."""
-    where = _where(status, sol)
-    named = sorted(set(re.findall(r"\((wheel[1-4][lr])\b", status)))
-    low: list[str] = []
-    if sol is not None and len(sol):
-        loads = {n: float(sol[n][-1]) for n in sol.channels if n.startswith("wheel") and n.endswith(".q")}
-        q0 = {n: float(sol[n][0]) for n in loads}
-        low = [n.split(".")[0] for n, q in loads.items() if q0[n] > 0 and q <= 0.05 * q0[n]]
-    wheels = named or sorted(low)
-    if wheels or "wheel lift" in status or "roll over" in status:
-        which = " and ".join(_wheel_words(w) for w in wheels) or "the inner wheels"
-        return (f"Wheel lift {where}: the load on {which} falls to zero, the wheel lifts off the "
-                "rail and the vehicle would overturn, so the run cannot go on. Lower the speed "
-                "(or change the curve) and run again.")
-    if "did not converge" in status:
-        return (f"The solver found no balanced state of the vehicle {where} (the forces cannot "
-                "be balanced with these inputs).")
-    return f"The run stopped {where}."
 
 
 class TabOwner:
@@ -167,7 +113,7 @@ class Session:
         self.replay_seconds = app.replay_seconds
         self._live: list[Solution] = []
         self._live_run = 0
-        self._last_ui = self._last_scene = 0.0
+        self._last_ui = self._last_scene = self._last_progress = 0.0
         self._progress_pct = 0.0
         self.live_redraws: list[float] = []  # seconds of each redraw during the current run
         self._lock = threading.RLock()
@@ -484,8 +430,9 @@ class Session:
         with self._lock:
             self._live = []
             self._live_run = run_id
-            self._last_ui = 0.0
-            self._last_scene = 0.0
+            # the first live redraw comes one interval into the run: a short run (a single
+            # curve, ~1-2 s) is drawn once or twice before its result, not at every block
+            self._last_ui = self._last_scene = self._last_progress = time.perf_counter()
             self._progress_pct = 0.0
             self.live_redraws = []
             rec = self._pending_record if self._pending_record and \
@@ -494,7 +441,7 @@ class Session:
                 self._records[run_id] = rec
         self._play.clear()
         self.plots.note = ""
-        self._extent = _run_extent(scenario)  # (x range, curve sign) of the whole run
+        self._extent = run_extent(scenario)  # (x range, curve sign) of the whole run
         self.scene.set_track(scenario.track)
         self.controls.progress.value = 0.0
         name = rec["name"] if rec else scenario.name
@@ -507,7 +454,8 @@ class Session:
     def _on_block(self, run_id: int, fraction: float, block: Any) -> None:
         """A block of rows: keep it; redraw the plots at most every :attr:`ui_interval` and the
         3-D view every :attr:`scene_interval` seconds (the finished run is always drawn, by
-        :meth:`_show_run`); move the progress bar only by whole percents."""
+        :meth:`_show_run`); move the progress bar by whole percents, at most every
+        :data:`PROGRESS_INTERVAL` seconds."""
         now = time.perf_counter()
         with self._lock:
             if run_id != self._live_run:
@@ -515,7 +463,10 @@ class Session:
             if block is not None and len(block):
                 self._live.append(block)
             pct = float(math.floor(100.0 * float(fraction)))
-            moved, self._progress_pct = pct != self._progress_pct, pct
+            moved = pct != self._progress_pct and (now - self._last_progress >= PROGRESS_INTERVAL
+                                                   or pct >= 100.0)
+            if moved:
+                self._progress_pct, self._last_progress = pct, now
             partial = None
             if self._live and now - self._last_ui >= self.ui_interval:
                 self._last_ui = now
@@ -564,7 +515,7 @@ class Session:
         else:
             status = str(sol.meta.get("status", ""))
             msg = plain_failure(status, sol)
-            self._show_run(run_id, sol, elapsed, partial=f"the run stopped {_where(status, sol)}")
+            self._show_run(run_id, sol, elapsed, partial=f"the run stopped {where_stopped(status, sol)}")
             self.messages.append(msg)
             self._status(f"**Run {run_id} failed.** {md_escape(msg)} The result up to there is "
                          "shown, marked as partial.")
@@ -700,21 +651,6 @@ class Session:
         link = self.app.rerun_link(self.solution)
         self.controls.files.content = f"[Open this run in the Rerun web viewer]({link})  \n`{link}`"
         return link
-
-
-def _run_extent(sc: Any) -> tuple[tuple[float, float] | None, int | None]:
-    """The s [m] range of a track run (t [s] on the rig) and its curve direction (+1 left, -1
-    right, 0 mixed or straight), before it is solved."""
-    from railviz.outputs.style import curve_sign
-
-    try:
-        if sc.track is None:
-            return (0.0, float(sc.rig.duration)), curve_sign(np.asarray(sc.rig.psi_b))
-        end = float(sc.s_end if sc.s_end is not None else sc.track.length)
-        s = np.linspace(float(sc.s_start), end, 4001)
-        return (float(sc.s_start), end), curve_sign(sc.track.curvature(s))
-    except (AttributeError, TypeError, ValueError):
-        return None, None
 
 
 def _dead_zone_for(path: str) -> float:

@@ -7,7 +7,8 @@ Run: ``.venv/bin/python tests/ui/bench_ui_value_change.py [--fake] [--browser] [
   finished run's plots and key figures handed to viser (single curve);
 - ``--browser``: end to end in headless Chromium - from typing a new value into the page (the
   speed slider's box on the single curve; with ``--rig`` the lateral force of the rig form,
-  then Enter) to the new key figures being visible in the page, split into: browser to app
+  then Enter) to the new key figures being visible in the page, split into: Playwright typing
+  it, browser to app
   (viser's 50 ms send throttle and the websocket), the app's checks (validation, scenario
   file), waiting for the solver thread (debounce), the solver itself, the app drawing the
   result (key figures, plots, 3-D) and the page showing it;
@@ -96,11 +97,13 @@ def browser_times(sim: Any, repeats: int, rig: bool) -> list[dict[str, float]]:
         while not _figures(page):
             time.sleep(0.05)
         for k in range(repeats + 1):  # the first change warms the page up: not counted
+            time.sleep(1.5)  # the page idle again (its last 3-D frame drawn), as after reading
             before, n = _figures(page), len(s.completed)
             t0 = time.perf_counter()
             box.fill(str((15 + k) if rig else (12 + k)))
             if rig:
                 box.press("Enter")
+            t_typed = time.perf_counter()
             while _figures(page) == before or len(s.completed) <= n:
                 time.sleep(0.005)
             t_seen = time.perf_counter()
@@ -109,7 +112,8 @@ def browser_times(sim: Any, repeats: int, rig: bool) -> list[dict[str, float]]:
             t_req = s._records.get(run_id, {}).get("t_request", t_submit)
             if k == 0:
                 continue
-            out.append({"total": t_seen - t0, "to app": t_req - t0, "checks": t_submit - t_req,
+            out.append({"total": t_seen - t0, "typing": t_typed - t0, "to app": t_req - t_typed,
+                        "checks": t_submit - t_req,
                         "wait": run.t_start - t_submit, "solver": run.t_end - run.t_start,
                         "draw": t_plots - run.t_end, "page": t_seen - t_plots})
         ctx.close()
@@ -149,7 +153,7 @@ def route_lag(sim: Any, interval: float) -> dict[str, float]:
 
 
 def _fmt_parts(rows: list[dict[str, float]]) -> str:
-    keys = ("total", "to app", "checks", "wait", "solver", "draw", "page")
+    keys = ("total", "typing", "to app", "checks", "wait", "solver", "draw", "page")
     med = {k: statistics.median(r[k] for r in rows) for k in keys}
     return ", ".join(f"{k} {med[k]:.3f} s" for k in keys)
 
@@ -161,6 +165,7 @@ def main() -> None:
     ap.add_argument("--rig", action="store_true", help="with --browser: the rig form, not the curve")
     ap.add_argument("--route-lag", action="store_true", help="page lag during the 20 km route")
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--verbose", action="store_true", help="print the split of every change")
     a = ap.parse_args()
     sim, name = pick_solver(a.fake)
     if not a.route_lag:
@@ -173,6 +178,9 @@ def main() -> None:
         print(f"{what} -> new key figures visible in Chromium (software GL), {name}: "
               + ", ".join(f"{r['total']:.2f} s" for r in rows) + "  (budget 1.5 s)")
         print(f"  median split: {_fmt_parts(rows)}")
+        if a.verbose:
+            for r in rows:
+                print("   ", ", ".join(f"{k} {v:.3f}" for k, v in r.items()))
     if a.route_lag:
         for interval in (0.5, 0.1):
             r = route_lag(sim, interval)

@@ -315,7 +315,10 @@ def test_ui_live_redraws_are_throttled_and_the_finished_run_is_always_drawn(make
     gaps = [b[0] - a[0] for a, b in zip(live, live[1:], strict=False)]
     assert all(g >= 0.45 for g in gaps), gaps
     assert len(app.session.live_redraws) == len(live)
-    assert len(progress) <= 102 and progress[-1] == 100.0  # whole percents only
+    run = app.worker.runs[-1]
+    # whole percents, 0.1 s apart (the progress bar is not sent 80 times)
+    assert len(progress) <= (run.t_end - run.t_start) / 0.1 + 3 and progress[-1] == 100.0
+    assert len(progress) < 80
 
 
 def test_ui_stop_cancels_the_run_and_keeps_the_last_complete_one(make_app):

@@ -22,7 +22,7 @@ from conftest import wait_until as _wait
 from fake_solver import FakeSolver
 
 from railviz.app import RailvizApp
-from railviz.app.session import plain_failure
+from railviz.app.runinfo import plain_failure
 from solver import Solution
 from solver.limits import lift_words
 

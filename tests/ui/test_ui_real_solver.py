@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from railviz.app import RailvizApp
 from solver import simulate
@@ -52,4 +53,26 @@ def test_fig8_preset_pair_with_the_real_solver_pins_the_run_without_offsets():
         assert "Baseline: run 1" in table and "| current | baseline | Δ |" in table
         labels = [str(s["label"]) for s in app.plots.slots[0].handle.series]
         assert sum("(baseline)" in x for x in labels) == 4  # dashed beside the current run
+        assert app.errors == [] and app.worker.errors == []
+
+
+def test_real_wheel_lift_is_said_in_plain_words_and_the_partial_run_stays_marked():
+    with RailvizApp(simulate, port=0, light=True, run_on_start=False, per_tab=False) as app:
+        app.controls.speed.value = 97.0  # under the app's quasi-static limit (99 km/h), yet
+        assert app.run_now()  # the suspended vehicle lifts its inner wheels in the curve
+        assert app.worker.wait_idle(120.0)
+        run = app.worker.runs[-1]
+        sol = app.solution
+        assert run.status == "failed" and sol is not None and not sol.complete and len(sol) > 1
+        s_end = float(sol["s"][-1])
+        assert 100.0 < s_end < 260.0  # in the curve (transition from 150 m)
+        msg = app.messages[-1]
+        assert msg.startswith(f"Wheel lift at s = {s_end:.1f} m"), msg  # what, and where
+        assert "left wheel of axle 1" in msg and "overturn" in msg
+        assert "wheel1l" not in msg and "/" not in msg and "DESIGN" not in msg
+        assert "failed" in app.controls.status.content
+        assert "(partial)" in app.controls.run_name.content
+        assert app.workspace.table.content.startswith("**PARTIAL RESULT**")
+        assert all("PARTIAL" in h.title for h in app.plots.handles)  # the plots say it too
+        assert app.controls.scrub.max == pytest.approx(s_end, abs=0.2)
         assert app.errors == [] and app.worker.errors == []
