@@ -55,6 +55,7 @@ __all__ = [
     "curve_values",
     "dead_zone_deg",
     "describe",
+    "set_marks",
     "speed_limits",
     "validate",
     "vehicle_sets",
@@ -605,6 +606,13 @@ def build_controls(gui: Any, scenarios: dict[str, str], initial: str,
                     yaw_times, force_times, lv, creep_law, mu, run, stop, auto_run, progress,
                     status, scrub, play, follow, key_figures, notes=notes, paths=dict(scenarios),
                     dead_zone=dead_zone)
+
+
+def set_marks(slider: Any, marks: tuple[tuple[float, str], ...]) -> None:
+    """Change the labelled marks under a slider (viser 1.1 has no public setter for them)."""
+    from viser._messages import GuiSliderMark
+
+    slider._marks = tuple(GuiSliderMark(value=float(v), label=str(label)) for v, label in marks)
 
 
 def add_save_controls(gui: Any, c: Controls) -> None:

@@ -72,7 +72,8 @@ class RailvizApp:
     export_dir : str or Path
         Folder for saved runs (a subfolder per save).
     debounce : float
-        Quiet time after a slider change before the run starts [s].
+        Quiet time that ends a burst of changes (a slider being dragged) before its last value
+        runs [s]; the first change after such a quiet time runs at once.
     ui_interval : float
         Smallest time between live plot/scene updates during a run [s] (default 0.5 s; light
         mode: at least 0.5 s for plots and 1 s for the scene). The finished run is always drawn.

@@ -40,6 +40,7 @@ from railviz.app.controls import (
     carbody_cog_height,
     describe,
     scenario_display,
+    set_marks,
     validate,
 )
 from railviz.app.layout import attach_workspace
@@ -370,7 +371,7 @@ class Session:
         h = self.controls.speed
         if h.max != top:
             h.max = top
-            h.marks = ((1.0, "1"), (min(usual, top), f"{usual:.0f} usual"), (top, f"{top:g}"))
+            set_marks(h, ((1.0, "1"), (min(usual, top), f"{usual:.0f} usual"), (top, f"{top:g}")))
 
     def _status(self, text: str) -> None:
         self.controls.status.content = text
@@ -547,7 +548,8 @@ class Session:
         with self._lock:
             self._live_run = -1  # ignore late blocks of a cancelled run
         if sol is not None:
-            self.plots.show(sol)
+            if self.plots.sol is not sol or self.plots.extent is not None:  # not drawn already
+                self.plots.show(sol)
             self.scene.set_track(sol.track)
             self.scene.show_row(sol, len(sol) - 1, follow=bool(self.controls.follow.value))
         self.controls.progress.value = 100.0 if sol is not None else 0.0
@@ -572,6 +574,7 @@ class Session:
         step = 10.0 ** -digits
         h.min, h.max = lo, max(hi, lo + step)
         h.step, h.precision = step, max(digits, 0)
+        set_marks(h, tuple((v, _trim(f"{v:.{max(digits, 0)}f}")) for v in (h.min, h.max)))
         h.value = h.max
 
     def show_position(self, value: float) -> None:
@@ -651,6 +654,11 @@ class Session:
         link = self.app.rerun_link(self.solution)
         self.controls.files.content = f"[Open this run in the Rerun web viewer]({link})  \n`{link}`"
         return link
+
+
+def _trim(text: str) -> str:
+    """``"500.0"`` -> ``"500"``, ``"20.002"`` stays."""
+    return text.rstrip("0").rstrip(".") if "." in text else text
 
 
 def _dead_zone_for(path: str) -> float:

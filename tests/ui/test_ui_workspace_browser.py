@@ -122,8 +122,8 @@ def test_ui_invalid_values_show_at_their_field_and_start_no_run(env):
             assert len(s.worker.runs) == n_runs, f"{text!r} started a run"
             page.screenshot(path=str(SHOTS / f"invalid_{k}.png"))
             # fix the field again (the good value runs). A slider's box left at a refused value
-            # is clamped to the slider's end when it loses focus, and that value is sent (and
-            # runs) just as the next field is typed into: fix it here, like a user would.
+            # is set back to its last valid value (test_ui_browser_fields.py); fix it anyway,
+            # like a user would.
             if k < 4:
                 box.fill(("160", "160", "100", "0.5")[k])  # 0.5: not the value the app still has
                 if k < 3:
