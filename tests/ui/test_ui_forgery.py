@@ -147,3 +147,28 @@ def test_serve_allow_origin_flag_reaches_the_app(tmp_path):
     finally:
         railviz.app.RailvizApp = orig
     assert seen["allow_origins"] == ["http://a:1"]
+
+
+def test_clamp_echo_of_a_refused_slider_value_is_dropped_once(app, monkeypatch):
+    """A slider box left at 3 (LV dead zone ±1.5°) is clamped by the browser to 1.5 on blur and
+    that value sent: it is dropped (no run), the box is set back; 1.5 chosen again is taken."""
+    import railviz.app.guard as guard_mod
+
+    g, lv1 = app.guard, app.controls.lv[0]
+    before, n_runs = lv1.value, len(app.worker.runs)
+    sent: list = []
+    monkeypatch.setattr(guard_mod, "_restore", lambda h: sent.append((h, h.value)))
+
+    def update(v: float):
+        return _messages.GuiUpdateMessage(lv1._impl.uuid, {"value": v})
+
+    assert not g._check(7, lv1, update(3.0))  # out of range: refused, said at the field
+    assert sent == [(lv1, before)] and "outside the dead zone" in app.messages[-1]
+    assert not g._check(7, lv1, update(lv1.max))  # the echo: dropped, the box set back again
+    assert g.echoes == 1 and sent[-1] == (lv1, before)
+    assert g._check(7, lv1, update(lv1.max))  # the same value once more: the user's choice
+    assert not g._check(7, lv1, update(-4.0))
+    monkeypatch.setattr(guard_mod, "ECHO_SECONDS", 0.0)  # a blur long after: a real choice
+    assert g._check(7, lv1, update(lv1.min))
+    _settle(app)
+    assert len(app.worker.runs) == n_runs and lv1.value == before  # _check only decides
