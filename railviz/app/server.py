@@ -77,6 +77,10 @@ class RailvizApp:
     ui_interval : float
         Smallest time between live plot/scene updates during a run [s] (default 0.5 s; light
         mode: at least 0.5 s for plots and 1 s for the scene). The finished run is always drawn.
+    live_after : float
+        Seconds into a run before its first live redraw [s]: a short run (a single curve or the
+        rig, ~1-2 s) draws only its result; the redraws would only slow it down (the browser
+        and the solver share the CPU), a long run (a route) shows its progress.
     run_on_start : bool
         Run the initial scenario at once (in each new tab).
     allow_origins : sequence of str
@@ -100,6 +104,7 @@ class RailvizApp:
         export_dir: str | Path = "exports",
         debounce: float = 0.25,
         ui_interval: float = 0.5,
+        live_after: float = 2.0,
         run_on_start: bool = True,
         verbose: bool = False,
         allow_origins: tuple[str, ...] | list[str] = (),
@@ -116,6 +121,7 @@ class RailvizApp:
         # a software-rendered browser needs ~0.2-0.5 s per 3-D frame and ~0.1 s per plot redraw:
         # in light mode refill the plots and move the vehicle less often during a run
         self.scene_interval = max(self.ui_interval, 1.0) if light else self.ui_interval
+        self.live_after = float(live_after)
         self.replay_seconds = REPLAY_SECONDS
         self.commit_delay = commit_delay
         self.max_solves = max(1, int(max_solves))

@@ -111,6 +111,7 @@ class Session:
         self.last_figures: dict[str, Any] = {}
         self.completed: list[tuple[int, float, float]] = []  # (run id, t_submit, t_plots) [s]
         self.ui_interval, self.scene_interval = app.ui_interval, app.scene_interval
+        self.live_after = app.live_after  # [s] into a run before its first live redraw
         self.replay_seconds = app.replay_seconds
         self._live: list[Solution] = []
         self._live_run = 0
@@ -431,9 +432,12 @@ class Session:
         with self._lock:
             self._live = []
             self._live_run = run_id
-            # the first live redraw comes one interval into the run: a short run (a single
-            # curve, ~1-2 s) is drawn once or twice before its result, not at every block
-            self._last_ui = self._last_scene = self._last_progress = time.perf_counter()
+            # the first live redraw comes live_after (at least one interval) into the run: a
+            # short run (a single curve, ~1-2 s) draws only its result
+            now = time.perf_counter()
+            self._last_ui = now + max(self.live_after - self.ui_interval, 0.0)
+            self._last_scene = now + max(self.live_after - self.scene_interval, 0.0)
+            self._last_progress = now
             self._progress_pct = 0.0
             self.live_redraws = []
             rec = self._pending_record if self._pending_record and \

@@ -73,8 +73,9 @@ def _figures(page: Any) -> str:
     return txt[start:txt.index("steps,")]
 
 
-def browser_times(sim: Any, repeats: int, rig: bool) -> list[dict[str, float]]:
-    """Per change: the total and its parts [s] (see the module docstring)."""
+def browser_times(sim: Any, repeats: int, rig: bool, live: bool = True) -> list[dict[str, float]]:
+    """Per change: the total and its parts [s] (see the module docstring); ``live=False``: no
+    plot or 3-D redraws while a run goes (only its result is drawn)."""
     from playwright.sync_api import sync_playwright
 
     out = []
@@ -86,6 +87,8 @@ def browser_times(sim: Any, repeats: int, rig: bool) -> list[dict[str, float]]:
         _row(page, "Curve radius [m]").locator("input").first.wait_for(timeout=30000)
         s = app.wait_for_tab(30.0)
         s.worker.wait_idle(120)
+        if not live:
+            s.ui_interval = s.scene_interval = float("inf")
         if rig:
             page.get_by_role("combobox", name="Scenario").click()
             page.get_by_role("option", name="stationary_rig", exact=True).click()
@@ -164,6 +167,8 @@ def main() -> None:
     ap.add_argument("--browser", action="store_true", help="also measure end to end in Chromium")
     ap.add_argument("--rig", action="store_true", help="with --browser: the rig form, not the curve")
     ap.add_argument("--route-lag", action="store_true", help="page lag during the 20 km route")
+    ap.add_argument("--no-live", action="store_true",
+                    help="with --browser: no live redraws while a run goes")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--verbose", action="store_true", help="print the split of every change")
     a = ap.parse_args()
@@ -173,7 +178,7 @@ def main() -> None:
         print(f"value change -> updated plots, server side, {name}: "
               + ", ".join(f"{x:.2f} s" for x in t) + "  (budget 1.5 s)")
     if a.browser:
-        rows = browser_times(sim, a.repeats, a.rig)
+        rows = browser_times(sim, a.repeats, a.rig, live=not a.no_live)
         what = "rig lateral force + Enter" if a.rig else "single-curve speed"
         print(f"{what} -> new key figures visible in Chromium (software GL), {name}: "
               + ", ".join(f"{r['total']:.2f} s" for r in rows) + "  (budget 1.5 s)")

@@ -262,7 +262,7 @@ def test_ui_rails_are_drawn_with_cant():
 
 def test_ui_plots_fill_while_the_run_is_going_and_replay_moves_the_vehicle(make_app):
     fake = FakeSolver(run_time=1.0, blocks=20)
-    app = make_app(fake, ui_interval=0.1)
+    app = make_app(fake, ui_interval=0.1, live_after=0.0)
     app.controls.follow.value = False
     shown: list[int] = []
     show = app.plots.show
@@ -290,8 +290,10 @@ def test_ui_plots_fill_while_the_run_is_going_and_replay_moves_the_vehicle(make_
 
 def test_ui_live_redraws_are_throttled_and_the_finished_run_is_always_drawn(make_app, monkeypatch):
     fake = FakeSolver(run_time=2.0, blocks=80)  # a progress block every 25 ms
-    app = make_app(fake)  # the default: plots and 3-D at most every 0.5 s while a run goes
-    assert app.session.ui_interval == 0.5 and app.session.scene_interval >= 0.5
+    app = make_app(fake)  # the default: plots and 3-D at most every 0.5 s while a run goes,
+    assert app.session.ui_interval == 0.5 and app.session.scene_interval >= 0.5  # from 2 s on
+    assert app.session.live_after == 2.0
+    app.session.live_after = 0.0  # (from the start here)
     shown: list[tuple[float, int]] = []
     show = app.plots.show
     app.plots.show = lambda sol, *a: (shown.append((time.perf_counter(), len(sol))), show(sol, *a))
@@ -319,6 +321,20 @@ def test_ui_live_redraws_are_throttled_and_the_finished_run_is_always_drawn(make
     # whole percents, 0.1 s apart (the progress bar is not sent 80 times)
     assert len(progress) <= (run.t_end - run.t_start) / 0.1 + 3 and progress[-1] == 100.0
     assert len(progress) < 80
+
+
+def test_ui_a_short_run_draws_only_its_result(make_app):
+    fake = FakeSolver(run_time=1.0, blocks=40)  # shorter than live_after (2 s)
+    app = make_app(fake)
+    shown: list[int] = []
+    show = app.plots.show
+    app.plots.show = lambda sol, *a: (shown.append(len(sol)), show(sol, *a))
+    app.run_now()
+    assert app.worker.wait_idle(15)
+    run = app.worker.runs[-1]
+    if run.t_end - run.t_start < 1.9:  # (a heavily loaded machine may stretch the run)
+        assert shown == [600] and app.session.live_redraws == []
+    assert shown[-1] == 600 and app.solution is fake.returned[-1]
 
 
 def test_ui_stop_cancels_the_run_and_keeps_the_last_complete_one(make_app):
