@@ -30,6 +30,7 @@ of gravity above the rail (a quasi-static estimate: the suspension's roll lowers
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -54,6 +55,7 @@ __all__ = [
     "curve_values",
     "dead_zone_deg",
     "describe",
+    "set_marks",
     "speed_limits",
     "validate",
     "vehicle_sets",
@@ -170,6 +172,7 @@ def speed_limits(radius: float, cant_mm: float, G_c: float, h_cog: float) -> tup
     return v(USUAL_DEFICIENCY_MM), v(d_hard), d_hard
 
 
+@functools.lru_cache(maxsize=32)
 def carbody_cog_height(vehicle: str) -> float:
     """Carbody centre of gravity above rail [m] from the parameter set (``[carbody] h_cog``)."""
     path = Path(vehicle) if vehicle.endswith(".toml") else _PARAMETER_SETS / f"{vehicle}.toml"
@@ -603,6 +606,13 @@ def build_controls(gui: Any, scenarios: dict[str, str], initial: str,
                     yaw_times, force_times, lv, creep_law, mu, run, stop, auto_run, progress,
                     status, scrub, play, follow, key_figures, notes=notes, paths=dict(scenarios),
                     dead_zone=dead_zone)
+
+
+def set_marks(slider: Any, marks: tuple[tuple[float, str], ...]) -> None:
+    """Change the labelled marks under a slider (viser 1.1 has no public setter for them)."""
+    from viser._messages import GuiSliderMark
+
+    slider._marks = tuple(GuiSliderMark(value=float(v), label=str(label)) for v, label in marks)
 
 
 def add_save_controls(gui: Any, c: Controls) -> None:
