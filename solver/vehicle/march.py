@@ -45,6 +45,13 @@ from .steady import _FD_STEP, _MAX_STEP, _TOL_X, ACCEPT_F, QuasiStaticModel, ste
 
 __all__ = ["QuasiStaticStepper", "RouteResult", "channels_from_arrays", "march_route"]
 
+#: iterations in a row without max |R| falling below 0.9 of its best after which the stepper's
+#: full Newton gives up (the caller halves the step): stalled at an arc boundary of the contact
+#: table it does not recover; on the 20 km route 16 loses none of the 144 successes (12: 2)
+_STALL = 16
+#: default damping of the stepper's modified Newton (see QuasiStaticStepper)
+DAMPING = "residual"
+
 
 @dataclass
 class RouteResult:
@@ -86,10 +93,28 @@ class QuasiStaticStepper:
         0 (default) backward differences (see :func:`march_route`).
     tol_f : float
         Newton residual tolerance [N, N m].
+    damping : str
+        Step acceptance of the modified Newton: ``"residual"`` (default, :data:`DAMPING`),
+        descent of |R|; ``"natural"``, Deuflhard's natural monotonicity test, and after a
+        failure from a reused Jacobian one more try from the predictor with a fresh one.
+
+    Notes
+    -----
+    Most failed steps are wheelsets crossing an arc boundary of the profiles (wheel y about
+    +-1.25, 2.7, 3.9 mm on arc_jis60_1067): the Hertz constant, the contact ellipse and the
+    Kalker coefficients jump there, which the contact table spreads over one 50 um cell. The
+    residual then has a ridge of |R| (the stiff normal contact, ~1e9 N/m, dominates it) and,
+    for long steps, no root on the branch followed (a fold: det J changes sign in that cell);
+    halving the step (more creep damping per step) crosses it. ``"natural"`` is blind to the
+    ridge and solves most of these steps without halving (route: 248 halvings -> 84), but the
+    equilibria are not unique at such a cell, so a run may settle on another one (a wheelset
+    0.1 mm apart on a curve, 37 N of wheel load): not the default while the stored reference
+    runs were made with ``"residual"``.
     """
 
     def __init__(self, model: QuasiStaticModel, q0: np.ndarray, *, alpha: float = 0.0,
-                 tol_f: float = 1e-3, J0: np.ndarray | None = None) -> None:
+                 tol_f: float = 1e-3, J0: np.ndarray | None = None,
+                 damping: str | None = None) -> None:
         self.model = model
         self.q = np.array(q0, dtype=float)
         self.qd = np.zeros(NQ)
@@ -101,6 +126,10 @@ class QuasiStaticStepper:
             self._state = np.zeros(1, dtype=np.int64)
         self.alpha = float(alpha)
         self.tol_f = float(tol_f)
+        self.damping = DAMPING if damping is None else damping
+        if self.damping not in ("residual", "natural"):
+            raise ParameterError("damping", "", f"{self.damping!r} not available here "
+                                 "(allowed: residual, natural)")
 
     def step(self, frames: BodyFrames, h_v: float, *, where: str = "",
              F_AS: np.ndarray | None = None, k_AS: np.ndarray | None = None
@@ -108,7 +137,9 @@ class QuasiStaticStepper:
         """Solve the next state over h_v [s] in ``frames``; returns (q, diag, Newton result).
 
         The compiled modified Newton (:func:`quasistatic.newton_kernel`) runs first; if it
-        fails, the Python Newton with Levenberg-Marquardt fallback retries from the same start.
+        fails, the full Newton with Levenberg-Marquardt fallback (compiled twin of the Python
+        one, fresh Jacobians) retries from the same start and gives up after :data:`_STALL`
+        iterations without progress; then a ConvergenceError names the worst equation.
         """
         m, a = self.model, self.alpha
         kw = {"F_AS": F_AS, "k_AS": k_AS}
@@ -121,9 +152,22 @@ class QuasiStaticStepper:
             self._piv = np.zeros(NQ, dtype=np.int64)
             self._state = np.zeros(1, dtype=np.int64)
         info = np.zeros(5)
-        newton_kernel(q_new, qn, qdn, ih, *m._args(frames, F_AS, k_AS), _FD_STEP, self._J,
-                      self._LU, self._piv, self._state, self.tol_f, _TOL_X * 10.0, _MAX_STEP,
-                      40, 0.25, info)
+        args = m._args(frames, F_AS, k_AS)
+        natural = self.damping == "natural"
+        stale = self._state[0] == 1
+        newton_kernel(q_new, qn, qdn, ih, *args, _FD_STEP, self._J, self._LU, self._piv,
+                      self._state, self.tol_f, _TOL_X * 10.0, _MAX_STEP, 40, 0.25, natural,
+                      info)
+        if info[0] != 1.0 and stale and natural:
+            # the reused Jacobian misled the first steps: once more from the predictor with
+            # a fresh one before the full Newton
+            nj = info[2]
+            self._state[0] = 0
+            q_new[:] = q_pred
+            newton_kernel(q_new, qn, qdn, ih, *args, _FD_STEP, self._J, self._LU, self._piv,
+                          self._state, self.tol_f, _TOL_X * 10.0, _MAX_STEP, 40, 0.25, True,
+                          info)
+            info[2] += nj
         if info[0] == 1.0:
             res = NewtonResult(q_new, True, int(info[1]), int(info[2]), float(info[3]),
                                int(info[4]), None)
@@ -132,7 +176,7 @@ class QuasiStaticStepper:
             # the compiled twin of ``m.solve(frames, q_pred, J0=None, tol_x=1e-7, ...)``
             res = m.solve_full(frames, q_pred, tol_f=self.tol_f, tol_x=_TOL_X * 10.0,
                                max_step=_MAX_STEP, accept_f=ACCEPT_F, q_n=self.q, qd_n=self.qd,
-                               h_v=h_v, alpha=a, **kw)
+                               h_v=h_v, alpha=a, stall=_STALL, **kw)
             if not res.converged:
                 raise ConvergenceError(
                     f"quasi-static solve did not converge{(' at ' + where) if where else ''} "

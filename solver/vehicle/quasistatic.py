@@ -60,8 +60,9 @@ q_dot is formed inside the kernel as q_dot = 2 inv_h (q - q_n) - qd_n: with inv_
 is the paper's eq. (12), q_dot_{n+1} = 2 (q_{n+1} - q_n) / h_v - q_dot_n; the callers pass
 inv_h = (1 + alpha) / (2 h_v) and alpha qd_n for the weighted form (alpha = 0: backward
 differences), and inv_h = 0, qd_n = 0 for a steady state. The Jacobian is the central
-difference of the compiled residual (35 x 2 residual calls, ~0.2 ms); ``newton_kernel`` is the
-compiled modified Newton used when marching (Jacobian and LU reused across steps).
+difference of the compiled residual, bodies that share no equations stepped together (20 x 2
+residual calls, ~0.2 ms); ``newton_kernel`` is the compiled modified Newton used when marching
+(Jacobian and LU reused across steps).
 """
 
 from __future__ import annotations
@@ -412,25 +413,80 @@ def residual_kernel(
 
 
 @njit(cache=True)
+def _fd_colouring(el_i, arb, touch, colour):
+    """Bodies grouped for the finite differences; returns the number of groups.
+
+    touch (NB, NB) gets True where the equations of body k depend on the unknowns of body b
+    (b itself and the bodies tied to it by a suspension element or an anti-roll bar); colour
+    (NB) gets a group per body such that no two bodies of a group touch the same equations
+    (greedy distance-2 colouring: {carbody}, {bogie 1, wheelset 3}, {bogie 2, wheelset 1},
+    {wheelsets 2, 4})."""
+    for a in range(NB):
+        for b in range(NB):
+            touch[a, b] = a == b
+    for e in range(el_i.shape[0]):
+        touch[el_i[e, 1], el_i[e, 2]] = True
+        touch[el_i[e, 2], el_i[e, 1]] = True
+    for e in range(arb.shape[0]):
+        touch[int(arb[e, 0]), int(arb[e, 1])] = True
+        touch[int(arb[e, 1]), int(arb[e, 0])] = True
+    n_col = 0
+    for b in range(NB):
+        c = 0
+        clash = True
+        while clash:
+            clash = False
+            for b2 in range(b):
+                if colour[b2] == c:
+                    for k in range(NB):
+                        if touch[k, b] and touch[k, b2]:
+                            clash = True
+            if clash:
+                c += 1
+        colour[b] = c
+        n_col = max(n_col, c + 1)
+    return n_col
+
+
+@njit(cache=True)
 def jacobian_kernel(
     q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
     body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J,
 ):
-    """Central-difference Jacobian dR/dq (35 x 35) with steps h (35) [m, rad, rad/s]."""
+    """Central-difference Jacobian dR/dq (35 x 35) with steps h (35) [m, rad, rad/s].
+
+    Unknown i of every body of a group of :func:`_fd_colouring` is stepped at once (20 pairs of
+    residual calls instead of 35): the equations a body's unknowns reach are not reached by the
+    others of its group, so every entry is, to the bit, that of stepping one unknown at a time
+    (0 where a body's equations do not depend on the unknown)."""
     Rp = np.empty(NQ)
     Rm = np.empty(NQ)
     diag = np.empty(NDIAG)
+    touch = np.empty((NB, NB), dtype=np.bool_)
+    colour = np.empty(NB, dtype=np.int64)
+    n_col = _fd_colouring(el_i, arb, touch, colour)
     qq = q.copy()
-    for c in range(NQ):
-        qq[c] = q[c] + h[c]
-        residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
-                        F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag)
-        qq[c] = q[c] - h[c]
-        residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
-                        F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rm, diag)
-        qq[c] = q[c]
-        for r in range(NQ):
-            J[r, c] = (Rp[r] - Rm[r]) / (2.0 * h[c])
+    for grp in range(n_col):
+        for i in range(5):
+            for b in range(NB):
+                if colour[b] == grp:
+                    qq[5 * b + i] = q[5 * b + i] + h[5 * b + i]
+            residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                            F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag)
+            for b in range(NB):
+                if colour[b] == grp:
+                    qq[5 * b + i] = q[5 * b + i] - h[5 * b + i]
+            residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                            F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rm, diag)
+            for b in range(NB):
+                if colour[b] == grp:
+                    c = 5 * b + i
+                    qq[c] = q[c]
+                    for r in range(NQ):
+                        if touch[r // 5, b]:
+                            J[r, c] = (Rp[r] - Rm[r]) / (2.0 * h[c])
+                        else:
+                            J[r, c] = 0.0
 
 
 @njit(cache=True)
@@ -486,23 +542,38 @@ def _lu_solve(LU, piv, b, x):
 
 
 @njit(cache=True)
+def _scaled_norm(v, scale):
+    """sqrt(sum (v_i / scale_i)^2) [-]."""
+    s = 0.0
+    for i in range(v.size):
+        s += (v[i] / scale[i]) ** 2
+    return math.sqrt(s)
+
+
+@njit(cache=True)
 def newton_kernel(
     q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
     body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
-    h, J, LU, piv, state, tol_f, tol_x, max_step, max_iter, refresh, info,
+    h, J, LU, piv, state, tol_f, tol_x, max_step, max_iter, refresh, natural, info,
 ):
     """Modified Newton on the residual, in place on q (compiled fast path of the stepper).
 
     J, LU, piv: Jacobian, its factors and pivots, reused across calls while ``state[0]`` is 1
     (set to 1 here after a factorisation; the caller sets 0 to force a new Jacobian).
     Convergence: max |R| <= tol_f and max |dx_i| / tol_x_i <= 1. Steps longer than max_step
-    are scaled down; failed steps halved (Euclidean norm). info: [converged, iterations,
-    jacobians, max |R|, worst equation].
+    are scaled down, failed steps halved. A step lam dx is accepted when (natural False) the
+    Euclidean norm of R falls, or (natural True, Deuflhard's natural monotonicity test) the
+    simplified correction with the same factors, J^-1 R(q + lam dx), is shorter than
+    (1 - lam / 4) |dx| in the norm scaled by max_step: invariant to the scaling of the
+    equations, so the stiff normal contact (~1e9 N/m) does not dominate it. The Jacobian is
+    refreshed after a damped step or when the contraction (|R| ratio, or correction ratio)
+    exceeds ``refresh``. info: [converged, iterations, jacobians, max |R|, worst equation].
     """
     n = q.size
     Rv = np.empty(n)
     Rn = np.empty(n)
     dx = np.empty(n)
+    db = np.empty(n)
     qn_ = np.empty(n)
     diag = np.empty(NDIAG)
     nj = 0
@@ -521,8 +592,13 @@ def newton_kernel(
             info[2] = nj
             return
         state[0] = 1
+    it_done = max_iter
+    reuse = False  # natural test: db = J^-1 R(q) with the current factors, the next correction
     for it in range(1, max_iter + 1):
-        _lu_solve(LU, piv, Rv, dx)
+        if reuse:
+            dx[:] = db
+        else:
+            _lu_solve(LU, piv, Rv, dx)
         nr = 0.0
         n2 = 0.0
         worst = 0
@@ -537,6 +613,7 @@ def newton_kernel(
             over = max(over, abs(dx[i]) / max_step[i])
             conv_x = max(conv_x, abs(dx[i]) / tol_x[i])
         if not np.isfinite(over):
+            it_done = it
             break
         if nr <= tol_f and conv_x <= 1.0:
             for i in range(n):
@@ -547,29 +624,39 @@ def newton_kernel(
             info[3] = nr
             info[4] = worst
             return
+        nd = _scaled_norm(dx, max_step) if natural else 0.0
         lam = 1.0 if over <= 1.0 else 1.0 / over
         ok = False
-        nn = 0.0
+        slow = False
         for _ in range(11):
             for i in range(n):
                 qn_[i] = q[i] + lam * dx[i]
             residual_kernel(qn_, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
                             arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rn, diag)
-            nn = 0.0
-            for i in range(n):
-                nn += Rn[i] * Rn[i]
-            if nn < n2:
-                ok = True
+            if natural:
+                _lu_solve(LU, piv, Rn, db)
+                theta = _scaled_norm(db, max_step) / nd
+                ok = np.isfinite(theta) and theta < 1.0 - 0.25 * lam
+                slow = theta > refresh
+            else:
+                nn = 0.0
+                for i in range(n):
+                    nn += Rn[i] * Rn[i]
+                ok = nn < n2
+                slow = nn > refresh * refresh * n2
+            if ok:
                 break
             lam *= 0.5
         if not ok:
             if fresh:
+                it_done = it
                 break
         else:
             for i in range(n):
                 q[i] = qn_[i]
                 Rv[i] = Rn[i]
-        if (not ok) or (nn > refresh * refresh * n2 and not fresh) or lam < 1.0:
+        reuse = False
+        if (not ok) or (slow and not fresh) or lam < 1.0:
             jacobian_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
                             arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J)
             LU[:, :] = J
@@ -577,9 +664,11 @@ def newton_kernel(
             fresh = True
             if not _lu_factor(LU, piv):
                 state[0] = 0
+                it_done = it
                 break
         else:
             fresh = False
+            reuse = natural
     nr = 0.0
     worst = 0
     for i in range(n):
@@ -587,7 +676,7 @@ def newton_kernel(
             nr = abs(Rv[i])
             worst = i
     info[0] = 0.0
-    info[1] = max_iter
+    info[1] = it_done
     info[2] = nj
     info[3] = nr
     info[4] = worst

@@ -76,7 +76,7 @@ _MAX_STEP = np.array([5e-3] * 15 + [2e-3, 1e-3, 2e-3, 2e-3, 0.05] * 4)  # [m, ra
 
 # -- compiled full Newton (the fallback of the stepper and the rig's solve) ----------------------
 NEWTON_MESSAGES = ("", "singular Jacobian", "no descent along the Newton direction",
-                   "iteration limit reached")
+                   "iteration limit reached", "stalled")
 _LM_MU = np.array([1e-6, 1e-4, 1e-3, 1e-2, 1e-1, 1.0, 10.0, 100.0, 1e3, 1e4])
 
 
@@ -103,10 +103,12 @@ def _fixed_jac(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb
 @njit(cache=True)
 def full_newton_kernel(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
                        k_AS, ctab, r0, creep_law, mu, G, h, tol_f, tol_x, max_step, max_iter,
-                       refresh, max_halvings, pidx, scale, F_y, accept_f, info):
+                       refresh, max_halvings, pidx, scale, F_y, accept_f, stall, info):
     """Compiled :func:`solver.numerics.newton.newton` (fresh Jacobian, step limit, halvings,
     Levenberg-Marquardt fallback) on the residual, in place on x; rows ``pidx`` are replaced
     by ``scale * x[i]`` (coordinates held by the rig) and ``F_y`` is added to equation 0.
+    ``stall`` > 0: give up (message code 4) after that many iterations in a row without
+    max |R| falling below 0.9 of its best value (0: never; the Python twin has no such exit).
     Not converged but max |R| <= accept_f and x finite: accepted (flag info[5] = 1).
     info: [converged, iterations, jacobians, max |R|, worst, accepted, message code]."""
     n = x.size
@@ -126,7 +128,19 @@ def full_newton_kernel(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, e
     code = 3
     conv = False
     it_out = max_iter
+    best = np.inf
+    since = 0
     for it in range(1, max_iter + 1):
+        if stall > 0:
+            if nr < 0.9 * best:
+                best = nr
+                since = 0
+            else:
+                since += 1
+                if since >= stall:
+                    code = 4
+                    it_out = it
+                    break
         # LAPACK gesv = getrf + getrs, as scipy's lu_factor + lu_solve: the same iterates
         dx[:] = np.linalg.solve(J, r)
         fin = True
@@ -373,9 +387,11 @@ class QuasiStaticModel:
                    tol_x: np.ndarray, max_step: np.ndarray | None = None, max_iter: int = 40,
                    accept_f: float = -1.0, pidx: np.ndarray | None = None, scale: float = 0.0,
                    F_y: float = 0.0, F_AS=None, k_AS=None, q_n=None, qd_n=None,
-                   h_v: float | None = None, alpha: float = 1.0) -> NewtonResult:
+                   h_v: float | None = None, alpha: float = 1.0, stall: int = 0
+                   ) -> NewtonResult:
         """Compiled :func:`solver.numerics.newton.newton` from q0 (fresh Jacobian; see
-        :func:`full_newton_kernel`); returns the NewtonResult (J None), raises nothing."""
+        :func:`full_newton_kernel`, also for ``stall``); returns the NewtonResult (J None),
+        raises nothing."""
         x = np.array(q0, dtype=float)
         qn, qdn, ih = self._rates(x, q_n, qd_n, h_v, alpha)
         info = np.zeros(7)
@@ -385,7 +401,7 @@ class QuasiStaticModel:
         try:
             full_newton_kernel(x, qn, qdn, ih, *self._args(frames, F_AS, k_AS)[:16], _FD_STEP,
                                float(tol_f), tx, ms, int(max_iter), 0.25, 10, pi, float(scale),
-                               float(F_y), float(accept_f), info)
+                               float(F_y), float(accept_f), int(stall), info)
         except np.linalg.LinAlgError:  # exactly singular Jacobian
             return NewtonResult(x, False, int(info[1]), int(info[2]), float(info[3]),
                                 int(info[4]), None, NEWTON_MESSAGES[1])

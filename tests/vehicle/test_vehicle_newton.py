@@ -1,0 +1,75 @@
+"""The stepper's Newton: the grouped finite-difference Jacobian and the damping options."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from solver.errors import ConvergenceError, ParameterError
+from solver.vehicle import QuasiStaticModel, QuasiStaticStepper, steady_curving
+from solver.vehicle.frames import circular_frames
+from solver.vehicle.quasistatic import NB, NQ, _fd_colouring
+from solver.vehicle.steady import _FD_STEP, cant_angle
+
+
+@pytest.fixture(scope="module")
+def model():
+    return QuasiStaticModel("narrow_gauge_emu")
+
+
+def test_fd_groups_share_no_equations(model):
+    # every body of a group reaches equations no other body of the group reaches, so stepping
+    # them together gives the columns of stepping one at a time; 4 groups of the 7 bodies
+    touch = np.empty((NB, NB), dtype=np.bool_)
+    colour = np.empty(NB, dtype=np.int64)
+    n = _fd_colouring(model.arrays.el_i, model.arrays.arb, touch, colour)
+    assert n == 4 and sorted(set(colour.tolist())) == list(range(4))
+    for a in range(NB):
+        for b in range(a + 1, NB):
+            if colour[a] == colour[b]:
+                assert not np.any(touch[:, a] & touch[:, b]), (a, b)
+    assert touch[0, 1] and touch[3, 1] and not touch[3, 2]  # carbody-bogie, bogie-wheelset
+
+
+def test_grouped_jacobian_is_the_columnwise_central_difference_to_the_bit(model):
+    # reference: one unknown stepped at a time through the Python residual, same steps
+    base = steady_curving(model, 400.0, 0.05, 20.0)
+    rng = np.random.default_rng(7)
+    for _ in range(2):
+        q = base.q + rng.normal(0.0, 2e-5, NQ)
+        kw = {"q_n": q - rng.normal(0.0, 1e-5, NQ), "qd_n": rng.normal(0.0, 1e-3, NQ),
+              "h_v": 0.1, "alpha": 0.0}
+        J = model.jacobian(q, base.frames, **kw)
+        ref = np.empty((NQ, NQ))
+        for c in range(NQ):
+            qp, qm = q.copy(), q.copy()
+            qp[c] += _FD_STEP[c]
+            qm[c] -= _FD_STEP[c]
+            ref[:, c] = (model.residual(qp, base.frames, **kw)[0]
+                         - model.residual(qm, base.frames, **kw)[0]) / (2.0 * _FD_STEP[c])
+        assert np.array_equal(J.view(np.int64), ref.view(np.int64))
+
+
+def test_natural_damping_steps_across_an_arc_boundary(model):
+    # Steady curve R 400 m, 50 mm, 20 m/s, then one 0.1 s step into R 360 m: wheelset 2 moves
+    # from y = -1.286 mm across the arc boundary of the profiles at -1.25 mm (Hertz constant
+    # and Kalker coefficients jump within one table cell). The |R| test stalls on the ridge of
+    # the stiff normal contact (the caller would halve the step); the natural monotonicity
+    # test reaches the root.
+    st = steady_curving(model, 400.0, 0.05, 20.0)
+    fr = circular_frames(model.arrays.x_off, 1 / 360.0, cant_angle(360.0, 0.05, model.params.G_c),
+                         20.0)
+    assert -1.30e-3 < st.q[20] < -1.25e-3
+    with pytest.raises(ConvergenceError, match="wheelset"):
+        QuasiStaticStepper(model, st.q, tol_f=0.05, J0=st.newton.J).step(fr, 0.1)
+    sp = QuasiStaticStepper(model, st.q, tol_f=0.05, J0=st.newton.J, damping="natural")
+    q, _, res = sp.step(fr, 0.1)
+    assert res.converged and res.jacobians <= 5
+    assert -1.25e-3 < q[20] < -1.20e-3
+    R, _ = model.residual(q, fr, q_n=st.q, qd_n=np.zeros(NQ), h_v=0.1, alpha=0.0)
+    assert np.max(np.abs(R)) <= 0.05
+
+
+def test_stepper_rejects_an_unknown_damping(model):
+    with pytest.raises(ParameterError, match="damping"):
+        QuasiStaticStepper(model, model.initial_state(), damping="armijo")
