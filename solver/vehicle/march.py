@@ -49,8 +49,11 @@ __all__ = ["QuasiStaticStepper", "RouteResult", "channels_from_arrays", "march_r
 #: full Newton gives up (the caller halves the step): stalled at an arc boundary of the contact
 #: table it does not recover; on the 20 km route 16 loses none of the 144 successes (12: 2)
 _STALL = 16
-#: default damping of the stepper's modified Newton (see QuasiStaticStepper)
-DAMPING = "residual"
+#: default damping of the stepper's modified Newton (see QuasiStaticStepper): Deuflhard's
+#: natural monotonicity test, blind to the scaling of the stiff contact equations; at the arc
+#: boundaries of the contact table the residual test stalls on a local minimum of |R| (20 km
+#: route: 248 halvings against 84)
+DAMPING = "natural"
 
 
 @dataclass
