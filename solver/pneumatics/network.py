@@ -75,6 +75,7 @@ from .network_kernel import (
     rk4_advance,
 )
 from .orifice import isentropic_nozzle_mass_flow, nozzle_constants
+from .power_table import N_SERIES, ROW, power_table
 
 __all__ = [
     "KIND_PARAMS",
@@ -143,6 +144,25 @@ def _derived_constants(kind: str, row: np.ndarray, R_gas: float) -> None:
     elif kind in ("levelling_valve", "nozzle", "proportional_valve"):
         k = row[{"levelling_valve": 6, "nozzle": 1, "proportional_valve": 4}[kind]]
         row[D0:D0 + 5] = nozzle_constants(k, R_gas)
+
+
+def _power_tables(vol_i: np.ndarray, vol_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Stacked tables of :func:`~solver.pneumatics.power_table.power_table`, one per distinct
+    polytropic index of the volumes, and each volume's table in ``vol_i[:, 3]`` (-1: none)."""
+    kappas: list[float] = []
+    tables = []
+    for i in range(vol_i.shape[0]):
+        kap = float(vol_f[i, 3])
+        if kap not in kappas:
+            tab = power_table(kap)
+            if tab is None:
+                continue
+            kappas.append(kap)
+            tables.append(tab)
+        vol_i[i, 3] = kappas.index(kap)
+    if not tables:
+        return np.zeros((1, 1, ROW)), np.zeros((1, N_SERIES))
+    return np.stack([t[0] for t in tables]), np.stack([t[1] for t in tables])
 
 
 # --------------------------------------------------------------------------------------------
@@ -273,7 +293,7 @@ class PneumaticNetwork:
         )
         self.state_index = {n: i for i, n in enumerate(self.state_names)}
         nv, nb = len(volumes), len(boundaries)
-        vol_i = np.full((nv, 3), -1, np.int64)
+        vol_i = np.full((nv, 4), -1, np.int64)
         vol_f = np.zeros((nv, 5))
         sh_x = np.zeros((max(nv, 1), NS))
         sh_y = np.zeros((max(nv, 1), NS))
@@ -295,7 +315,7 @@ class PneumaticNetwork:
                 xs, ys, n = v.V.arrays()
                 if n > NS:
                     raise ParameterError(where, v.name, f"at most {NS} shape points")
-                vol_i[i] = (v.V.kind, self.input_index[v.input], n)
+                vol_i[i, :3] = (v.V.kind, self.input_index[v.input], n)
                 sh_x[i, :n] = xs
                 sh_y[i, :n] = ys
             else:
@@ -363,8 +383,9 @@ class PneumaticNetwork:
                 tab_n[n_tab] = len(x)
                 link_i[l, 5] = n_tab
                 n_tab += 1
+        pw_rows, pw_coef = _power_tables(vol_i, vol_f)
         self.arrays = (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n,
-                       self.R_gas)
+                       self.R_gas, pw_rows, pw_coef)
         #: spring volume name -> :class:`AirSpring` (area, stopper) when read from a file
         self.air_springs: dict[str, AirSpring] = {}
 

@@ -17,7 +17,7 @@ Network arrays (``net``, in this order)
 ======  ==========  =================================================================
 name    shape       content
 ======  ==========  =================================================================
-vol_i   (nv, 3)     shape kind of V (-1: rigid), index of its input, shape points
+vol_i   (nv, 4)     shape kind of V (-1: rigid), index of its input, shape points, power table
 vol_f   (nv, 5)     V [m^3] (rigid), P_0 [Pa], rho_0 [kg/m^3], kappa [-], T_0 [K]
 sh_x/y  (nv, NS)    points of the volume shapes V(x)
 bnd_f   (nb, 2)     boundary P [Pa], T [K]
@@ -25,6 +25,7 @@ link_i  (nl, 6)     kind code, nodes a, b, c (-1: two-port), input index, table 
 link_f  (nl, NF)    parameters (KIND_PARAMS order, SI), derived constants from D0
 tab_x/y (nt, NS)    tables of LVs (theta -> q_ref) and compressors (P_to -> q), tab_n points
 R_gas   float       gas constant [J/(kg K)]
+pw_r/c  (np, NP, 8)  tables of x^kappa (:mod:`~solver.pneumatics.power_table`), (np, N_SERIES)
 ======  ==========  =================================================================
 
 Symbols
@@ -54,6 +55,7 @@ from .air_spring import shape_value_row
 from .diff_pressure_valve import dpv_mass_flow_c
 from .levelling_valve import lv_reference_flow_row, lv_scaled_flow_c
 from .orifice import isentropic_nozzle_mass_flow_c, iso6358_mass_flow, power_law_mass_flow_c
+from .power_table import table_power_c, table_row
 from .proportional_valve import spool_areas
 
 __all__ = ["link_flow", "network_rhs", "node_states", "rk4_advance"]
@@ -89,29 +91,72 @@ def _compressor_flow(P_to, tab_x, tab_y, t, n):
 
 
 @njit(cache=True, error_model="numpy")
+def _node_T(P_n, T_n, rho_n, R_gas):
+    """Temperature [K] of a node: ``T_n`` if ``rho_n`` < 0 (boundary, empty volume, or given),
+    else the polytropic volume's P/(rho R) (the same expression as its stored state)."""
+    return T_n if rho_n < 0.0 else P_n / (rho_n * R_gas)
+
+
+@njit(cache=True, error_model="numpy")
 def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
-            tab_y, tab_n, R_gas, K, dy, yt, us, q, P, T, mode):
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T, rho, Vc, lc, mode):
     """MODE_ADVANCE: ``n_sub`` RK4 steps of H/n_sub [s] on ``yc`` in place (inputs linear from
     ``u_n`` to ``u_np1``), then ``dy``, ``q``, ``P``, ``T`` at (yc, u_np1) (n_sub = 0: only
     those, i.e. the RHS). MODE_STATES: only ``P``, ``T`` from the masses ``yc``, inputs
-    ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``."""
+    ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``. Work arrays:
+    ``rho`` (n_nodes) densities (-1: take ``T``), ``Vc`` (nv) volumes and ``lc`` (nl, 3)
+    input-dependent link values (q_ref or spool areas, open path) at the inputs ``us``."""
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
     nb = bnd_f.shape[0]
     nl = link_i.shape[0]
     nu = u_n.shape[0]
     h = H / n_sub if n_sub > 0 else 0.0
+    # boundary states are constant; MODE_FLOWS takes every T as given
+    for j in range(nb):
+        if mode != MODE_FLOWS:
+            P[nv + j] = bnd_f[j, 0]
+            T[nv + j] = bnd_f[j, 1]
+        rho[nv + j] = -1.0
+    for i in range(nv):
+        rho[i] = -1.0
+    key = math.nan  # stage time fraction of the inputs in us, Vc, lc (-1: u_np1)
     for k in range(n_sub + 1):
         last = k == n_sub
         for st in range(1 if last else 4):
-            # stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1, and stage state
-            if last:
-                for j in range(nu):
-                    us[j] = u_np1[j]
-            else:
-                s_u = (k + (0.0 if st == 0 else (1.0 if st == 3 else 0.5))) / n_sub
-                for j in range(nu):
-                    us[j] = u_n[j] + s_u * (u_np1[j] - u_n[j])
+            # stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1: stages 2 and 3 share them,
+            # and stage 4 shares them with stage 1 of the next step, so everything that
+            # depends on the inputs only is evaluated when they change
+            s_u = -1.0 if last else (
+                (k + (0.0 if st == 0 else (1.0 if st == 3 else 0.5))) / n_sub)
+            if s_u != key:
+                key = s_u
+                if last:
+                    for j in range(nu):
+                        us[j] = u_np1[j]
+                else:
+                    for j in range(nu):
+                        us[j] = u_n[j] + s_u * (u_np1[j] - u_n[j])
+                if mode != MODE_FLOWS:
+                    for i in range(nv):
+                        V = vol_f[i, 0]
+                        if vol_i[i, 0] >= 0:
+                            V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2],
+                                                us[vol_i[i, 1]])
+                        Vc[i] = V
+                for l in range(nl):
+                    kind = link_i[l, 0]
+                    if kind == LEVELLING_VALVE:
+                        t = link_i[l, 5]
+                        lc[l, 0] = lv_reference_flow_row(us[link_i[l, 4]], tab_x, tab_y, t,
+                                                         tab_n[t], link_f[l, 0])
+                    elif kind == MASS_SOURCE:
+                        lc[l, 0] = link_f[l, 0] * us[link_i[l, 4]]
+                    elif kind == PROP_VALVE:
+                        lc[l, 0], lc[l, 1] = spool_areas(us[link_i[l, 4]], link_f[l, 1],
+                                                         link_f[l, 2], link_f[l, 3])
+                    if link_i[l, 3] >= 0:  # three-port: the input picks the open path
+                        lc[l, 2] = 1.0 if us[link_i[l, 4]] > 0.0 else 0.0
             if st == 0:
                 for i in range(n_y):
                     yt[i] = yc[i]
@@ -121,24 +166,32 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
             else:
                 for i in range(n_y):
                     yt[i] = yc[i] + 0.5 * h * K[st - 1, i]
-            # node states: polytropic volumes (paper eq. 5), then the boundaries
+            # node states: polytropic volumes (paper eq. 5); T only where needed (_node_T)
             if mode != MODE_FLOWS:
                 for i in range(nv):
-                    V = vol_f[i, 0]
-                    if vol_i[i, 0] >= 0:
-                        V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2],
-                                            us[vol_i[i, 1]])
                     if yt[i] <= 0.0:
                         P[i] = 0.0
                         T[i] = vol_f[i, 4]
+                        rho[i] = -1.0
                     else:
-                        rho = yt[i] / V
-                        Pi = vol_f[i, 1] * (rho / vol_f[i, 2]) ** vol_f[i, 3]
-                        P[i] = Pi
-                        T[i] = Pi / (rho * R_gas)
-                for j in range(nb):
-                    P[nv + j] = bnd_f[j, 0]
-                    T[nv + j] = bnd_f[j, 1]
+                        r = yt[i] / Vc[i]
+                        x = r / vol_f[i, 2]
+                        # x ** kappa: from the table where it gives the same bits
+                        px = -1.0
+                        t = vol_i[i, 3]
+                        row = table_row(x) if t >= 0 else -1
+                        if row >= 0:
+                            px = table_power_c(x, pw_r[t, row, 0], pw_r[t, row, 1],
+                                               pw_r[t, row, 2], pw_r[t, row, 3],
+                                               pw_r[t, row, 4], pw_r[t, row, 5],
+                                               pw_r[t, row, 6], pw_c[t, 0], pw_c[t, 1],
+                                               pw_c[t, 2], pw_c[t, 3], pw_c[t, 4])
+                        if px < 0.0:
+                            px = x ** vol_f[i, 3]
+                        P[i] = vol_f[i, 1] * px
+                        rho[i] = r
+                        if last:
+                            T[i] = P[i] / (r * R_gas)
             if mode == MODE_STATES:
                 return
             # link flows and mass balance (MODE_FLOWS: flows only, dy untouched)
@@ -158,49 +211,54 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                     ql = dpv_mass_flow_c(P[a], P[b], link_f[l, 0], link_f[l, 1], link_f[l, 2],
                                          link_f[l, 3], link_f[l, D0])
                 elif kind == LEVELLING_VALVE:
-                    t = link_i[l, 5]
-                    q_ref = lv_reference_flow_row(us[link_i[l, 4]], tab_x, tab_y, t, tab_n[t],
-                                                  link_f[l, 0])
+                    q_ref = lc[l, 0]
                     if q_ref != 0.0:
-                        ql = lv_scaled_flow_c(q_ref, P[a], T[a], P[b], T[b], P[c], T[c],
+                        ql = lv_scaled_flow_c(q_ref, P[a], _node_T(P[a], T[a], rho[a], R_gas),
+                                              P[b], _node_T(P[b], T[b], rho[b], R_gas),
+                                              P[c], _node_T(P[c], T[c], rho[c], R_gas),
                                               link_f[l, 8], link_f[l, 9], link_f[l, D0],
                                               link_f[l, D0 + 1], link_f[l, D0 + 2],
                                               link_f[l, D0 + 3], link_f[l, D0 + 4], link_f[l, 7])
                 elif kind == ISO6358:
-                    ql = iso6358_mass_flow(P[a], P[b], T[a], T[b], link_f[l, 0], link_f[l, 1],
-                                           link_f[l, 2], link_f[l, 3], link_f[l, 4],
-                                           link_f[l, 5], link_f[l, 6])
+                    ql = iso6358_mass_flow(P[a], P[b], _node_T(P[a], T[a], rho[a], R_gas),
+                                           _node_T(P[b], T[b], rho[b], R_gas), link_f[l, 0],
+                                           link_f[l, 1], link_f[l, 2], link_f[l, 3],
+                                           link_f[l, 4], link_f[l, 5], link_f[l, 6])
                 elif kind == NOZZLE:
-                    ql = isentropic_nozzle_mass_flow_c(P[a], P[b], T[a], T[b], link_f[l, 0],
-                                                       link_f[l, D0], link_f[l, D0 + 1],
-                                                       link_f[l, D0 + 2], link_f[l, D0 + 3],
-                                                       link_f[l, D0 + 4], link_f[l, 2])
+                    ql = isentropic_nozzle_mass_flow_c(
+                        P[a], P[b], _node_T(P[a], T[a], rho[a], R_gas),
+                        _node_T(P[b], T[b], rho[b], R_gas), link_f[l, 0], link_f[l, D0],
+                        link_f[l, D0 + 1], link_f[l, D0 + 2], link_f[l, D0 + 3],
+                        link_f[l, D0 + 4], link_f[l, 2])
                 elif kind == MASS_SOURCE:
-                    ql = link_f[l, 0] * us[link_i[l, 4]]
+                    ql = lc[l, 0]
                 elif kind == COMPRESSOR:
                     if P[b] < link_f[l, 0]:
                         t = link_i[l, 5]
                         ql = _compressor_flow(P[b], tab_x, tab_y, t, tab_n[t])
                 elif kind == PROP_VALVE:
-                    A_in, A_ex = spool_areas(us[link_i[l, 4]], link_f[l, 1], link_f[l, 2],
-                                             link_f[l, 3])
+                    A_in = lc[l, 0]
+                    A_ex = lc[l, 1]
+                    T_a = _node_T(P[a], T[a], rho[a], R_gas)
                     if A_in > 0.0:
                         ql += isentropic_nozzle_mass_flow_c(
-                            P[b], P[a], T[b], T[a], link_f[l, 0] * A_in, link_f[l, D0],
-                            link_f[l, D0 + 1], link_f[l, D0 + 2], link_f[l, D0 + 3],
-                            link_f[l, D0 + 4], link_f[l, 5])
+                            P[b], P[a], _node_T(P[b], T[b], rho[b], R_gas), T_a,
+                            link_f[l, 0] * A_in, link_f[l, D0], link_f[l, D0 + 1],
+                            link_f[l, D0 + 2], link_f[l, D0 + 3], link_f[l, D0 + 4],
+                            link_f[l, 5])
                     if A_ex > 0.0:
                         ql -= isentropic_nozzle_mass_flow_c(
-                            P[a], P[c], T[a], T[c], link_f[l, 0] * A_ex, link_f[l, D0],
-                            link_f[l, D0 + 1], link_f[l, D0 + 2], link_f[l, D0 + 3],
-                            link_f[l, D0 + 4], link_f[l, 5])
+                            P[a], P[c], T_a, _node_T(P[c], T[c], rho[c], R_gas),
+                            link_f[l, 0] * A_ex, link_f[l, D0], link_f[l, D0 + 1],
+                            link_f[l, D0 + 2], link_f[l, D0 + 3], link_f[l, D0 + 4],
+                            link_f[l, 5])
                 q[l] = ql
                 if mode == MODE_FLOWS:
                     continue
                 if c >= 0:
                     # three-port: the input picks the open path; supply b -> a carries q,
                     # exhaust a -> c carries -q (each may reverse with the pressures)
-                    if us[link_i[l, 4]] > 0.0:
+                    if lc[l, 2] > 0.0:
                         src, dst, mag = b, a, ql
                         dy[nv + l] = ql
                         dy[nv + nl + l] = 0.0
@@ -227,13 +285,17 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
 
 @njit(cache=True, error_model="numpy")
 def _run_kernel(yc, H, n_sub, u_n, u_np1, net, dy, q, P, T, mode):
-    vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas = net
+    (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas, pw_r,
+     pw_c) = net
     n_y = yc.shape[0]
+    nv = vol_i.shape[0]
+    nl = link_i.shape[0]
     K = np.empty((4, n_y))
     yt = np.empty(n_y)
     us = np.empty(u_n.shape[0])
     _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
-            tab_y, tab_n, R_gas, K, dy, yt, us, q, P, T, mode)
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T,
+            np.empty(nv + bnd_f.shape[0]), np.empty(nv), np.zeros((nl, 3)), mode)
 
 
 @njit(cache=True, error_model="numpy")
