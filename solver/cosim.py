@@ -55,6 +55,7 @@ from .coupling import AirVehicleCoupling
 from .errors import ConvergenceError, RailvizError
 from .limits import locate_stop
 from .pneumatics.network import load_network
+from .pneumatics.network_stiff import ATOL, stiff_advance
 from .scenario import Scenario
 from .solution import Solution
 from .track import Element, Track
@@ -184,6 +185,21 @@ class _Run:
         self.t0 = time.perf_counter()
         self.steps = self.newton_its = self.halvings = self.redos = 0
         self.max_defect = 0.0  # largest coupling defect left in an accepted step [kg/s]
+        self.h_air = 0.0  # last step of the adaptive air integrator [s] (0: its first-step rule)
+
+    def air(self, y: np.ndarray, t: float, t_n: float, u: np.ndarray, u_n: np.ndarray,
+            h0: float) -> tuple[np.ndarray, np.ndarray, float]:
+        """Air state and link flows at t_n [s] from y at t, inputs linear from u to u_n: RK4 at
+        step <= h_a, or (``solver.air_method = "rodas3"``) the adaptive Rosenbrock integrator
+        started with step h0 [s]; also returns the integrator's last step [s]."""
+        st, net = self.sc.solver, self.cp.net
+        if st.air_method == "rk4":
+            y_n, q = net.advance(y, t, t_n, u, u_n, st.h_a)
+            return y_n, q, 0.0
+        y_n, q, _, h_last = stiff_advance(np.asarray(y, dtype=float), float(t_n - t),
+                                          net.inputs(u), net.inputs(u_n), net.arrays,
+                                          st.air_rtol, ATOL, h0)
+        return y_n, q, float(h_last)
 
     def record(self, t: float, s_c: float, q: np.ndarray, diag: np.ndarray, fr: BodyFrames,
                y: np.ndarray, u: np.ndarray) -> None:
@@ -238,7 +254,8 @@ class _Run:
                 "vehicle": self.sc.vehicle, "scenario": self.sc.name,
                 "h_a": self.sc.solver.h_a, "h_v_max": self.sc.solver.h_v_max,
                 "exchange": self.sc.solver.exchange, "exchange_redos": self.redos,
-                "max_coupling_defect_kg_s": self.max_defect, "rates": self.sc.solver.rates}
+                "max_coupling_defect_kg_s": self.max_defect, "rates": self.sc.solver.rates,
+                "air_method": self.sc.solver.air_method}
         if self.buf:
             Y = self.buf.get("y")
             bal = self.cp.mass_balance_rows(Y[0], Y)
@@ -299,7 +316,8 @@ def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     def solve_at(y_s: np.ndarray, u_s: np.ndarray):
         return solve(*cp.linearised_forces(y_s, u_s, not closed))
 
-    y_star, _ = cp.net.advance(y, t, t_n, u, u_star, st.h_a)
+    h0 = run.h_air
+    y_star, _, run.h_air = run.air(y, t, t_n, u, u_star, h0)
     q_new, extra = solve_at(y_star, u_star)
     u_new = inputs(q_new)
     n = 0
@@ -320,7 +338,7 @@ def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
                 omega = float(np.clip(-omega * (r_old @ dr) / den, 0.1, 2.0)) if den > 0 else 1.0
             r_old = r
         u_star = u_star + (omega if controlled else 1.0) * r
-        y_star, _ = cp.net.advance(y, t, t_n, u, u_star, st.h_a)
+        y_star, _, _ = run.air(y, t, t_n, u, u_star, h0)
         q_it, extra = solve_at(y_star, u_star)
         change = float(np.max(np.abs(q_it - q_new)))
         q_new, u_new = q_it, inputs(q_it)

@@ -34,6 +34,9 @@ solver.exchange        controlled (default): redo the air step where the couplin
                        exceeds ``exchange_tol``; explicit: the paper's exchange (Fig. 5)  -
 solver.exchange_tol    coupling defect tolerance: largest change of any orifice, LV or
                        DPV flow caused by the inputs at q* against those at the solved q kg/s
+solver.air_method      rk4 (default): the paper's RK4 at step h_a; rodas3: adaptive
+                       L-stable Rosenbrock (error-controlled, steps of tens of ms)       -
+solver.air_rtol        rodas3: relative tolerance on the air masses                     -
 solver.rates           backward (default): q_dot = (q - q_n)/h_v; paper: eq. (12),
                        q_dot = 2 (q - q_n)/h_v - q_dot_n                                  -
 lv.flow_scale          factor on every LV flow characteristic (0: valves closed)        -
@@ -60,6 +63,7 @@ from .track import Track, load_track
 
 CREEP_LAWS = ("levi_chartet", "johnson_vermeulen", "polach")
 EXCHANGES = ("controlled", "explicit")
+AIR_METHODS = ("rk4", "rodas3")
 RATES = ("backward", "paper")
 
 
@@ -80,6 +84,8 @@ class SolverSettings:
     exchange: str = "controlled"
     exchange_tol: float = 2e-4
     rates: str = "backward"
+    air_method: str = "rk4"
+    air_rtol: float = 1e-7
 
 
 @dataclass
@@ -304,6 +310,8 @@ def _load_scenario(path: Path, overrides: dict[str, Any]) -> Scenario:
         exchange_tol=so.number("exchange_tol", lo=1e-7, hi=1.0, default=d.exchange_tol,
                                unit="kg/s"),
         rates=so.choice("rates", RATES, default=d.rates),
+        air_method=so.choice("air_method", AIR_METHODS, default=d.air_method),
+        air_rtol=so.number("air_rtol", lo=1e-12, hi=1e-3, default=d.air_rtol),
     )
     so.finish()
     if settings.h_a > settings.h_v_max:

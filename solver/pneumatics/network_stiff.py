@@ -313,7 +313,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
     rejected steps, RHS evaluations, Jacobians, RK4 fallbacks, sub-intervals (LV splits + 1).
 
     Returns (y_new, q_end [kg/s], accepted steps, h_last [s])."""
-    vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas = net
+    vol_i, bnd_f, link_i, link_f, tab_x, tab_n = net[0], net[4], net[5], net[6], net[7], net[9]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
     n_y = y.shape[0]

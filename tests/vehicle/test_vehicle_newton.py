@@ -55,13 +55,14 @@ def test_natural_damping_steps_across_an_arc_boundary(model):
     # from y = -1.286 mm across the arc boundary of the profiles at -1.25 mm (Hertz constant
     # and Kalker coefficients jump within one table cell). The |R| test stalls on the ridge of
     # the stiff normal contact (the caller would halve the step); the natural monotonicity
-    # test reaches the root.
+    # test (the default) reaches the root.
     st = steady_curving(model, 400.0, 0.05, 20.0)
     fr = circular_frames(model.arrays.x_off, 1 / 360.0, cant_angle(360.0, 0.05, model.params.G_c),
                          20.0)
     assert -1.30e-3 < st.q[20] < -1.25e-3
     with pytest.raises(ConvergenceError, match="wheelset"):
-        QuasiStaticStepper(model, st.q, tol_f=0.05, J0=st.newton.J).step(fr, 0.1)
+        QuasiStaticStepper(model, st.q, tol_f=0.05, J0=st.newton.J,
+                           damping="residual").step(fr, 0.1)
     sp = QuasiStaticStepper(model, st.q, tol_f=0.05, J0=st.newton.J, damping="natural")
     q, _, res = sp.step(fr, 0.1)
     assert res.converged and res.jacobians <= 5
