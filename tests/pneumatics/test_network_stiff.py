@@ -244,7 +244,7 @@ def _theta(t):
 
 def test_breakpoints_are_the_dead_zone_crossings():
     net = _lv_rig()
-    _, _, _, _, _, link_i, link_f, tab_x, _, tab_n, _ = net.arrays
+    link_i, link_f, tab_x, tab_n = (net.arrays[k] for k in (5, 6, 7, 9))
     s = _breakpoints(np.array([_theta(0.0)]), np.array([_theta(1.0)]), link_i, link_f, tab_x,
                      tab_n)
     np.testing.assert_allclose(s, [0.0, 0.3, 0.7, 1.0], atol=1e-14)
