@@ -1,5 +1,5 @@
-"""Numerics without railway or gas physics: Newton-Raphson (more may follow).
-Imports numpy only; every other solver package may use it."""
+"""Numerics without railway or gas physics: Newton-Raphson, compiled dense LU (linalg).
+Imports numpy and numba only; every other solver package may use it."""
 
 from .newton import NewtonResult, newton
 

@@ -78,6 +78,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ..numerics.linalg import lu_factor, lu_solve
 from .network_kernel import LEVELLING_VALVE, network_rhs, rk4_advance
 
 __all__ = ["RTOL", "ATOL", "stiff_advance", "stiff_advance_stats"]
@@ -257,53 +258,6 @@ def _inputs_at(s, s_a, s_b, u_n, u_np1, us):
         us[j] = u_n[j] + s * (u_np1[j] - u_n[j])
 
 
-@njit(cache=True)
-def _lu(G, piv):
-    """In-place LU with partial pivoting of the square ``G``; False if singular."""
-    n = G.shape[0]
-    for k in range(n):
-        p = k
-        big = abs(G[k, k])
-        for i in range(k + 1, n):
-            if abs(G[i, k]) > big:
-                big = abs(G[i, k])
-                p = i
-        piv[k] = p
-        if big == 0.0 or not math.isfinite(big):
-            return False
-        if p != k:
-            for j in range(n):
-                G[k, j], G[p, j] = G[p, j], G[k, j]
-        inv = 1.0 / G[k, k]
-        for i in range(k + 1, n):
-            G[i, k] *= inv
-            f = G[i, k]
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    G[i, j] -= f * G[k, j]
-    return True
-
-
-@njit(cache=True)
-def _lu_solve(G, piv, b):
-    """Solve G x = b in place on the first n entries of ``b`` (G, piv from :func:`_lu`)."""
-    n = G.shape[0]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            b[k], b[p] = b[p], b[k]
-    for i in range(n):
-        acc = b[i]
-        for j in range(i):
-            acc -= G[i, j] * b[j]
-        b[i] = acc
-    for i in range(n - 1, -1, -1):
-        acc = b[i]
-        for j in range(i + 1, n):
-            acc -= G[i, j] * b[j]
-        b[i] = acc / G[i, i]
-
-
 # --------------------------------------------------------------------------------------------
 # the integrator
 # --------------------------------------------------------------------------------------------
@@ -425,7 +379,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                 for j in range(nv):
                     G[i, j] = -Jm[i, j]
                 G[i, i] += 1.0 / hg
-            ok = _lu(G, piv)
+            ok = lu_factor(G, piv)
             err = math.inf
             if ok:
                 for st in range(ns):
@@ -447,7 +401,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                             acc += _C[st, k] / h_try * K[k, i]
                         K[st, i] = acc
                     # block solve: G K_m = R_m, then K_a = h gamma (R_a + J_am K_m)
-                    _lu_solve(G, piv, K[st])
+                    lu_solve(G, piv, K[st], K[st])
                     for i in range(nv, n_y):
                         acc = K[st, i]
                         for j in range(nv):

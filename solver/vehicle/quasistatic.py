@@ -74,6 +74,7 @@ from numba import njit
 
 from ..constants import g
 from ..contact import OUT_FIELDS, contact_kernel, creep_force_kernel, creepages, kalker_linear
+from ..numerics.linalg import lu_factor, lu_solve
 
 __all__ = [
     "EQUATIONS",
@@ -490,58 +491,6 @@ def jacobian_kernel(
 
 
 @njit(cache=True)
-def _lu_factor(LU, piv):
-    """In-place LU factorisation with partial pivoting; returns False if singular."""
-    n = LU.shape[0]
-    for k in range(n):
-        p = k
-        big = abs(LU[k, k])
-        for i in range(k + 1, n):
-            if abs(LU[i, k]) > big:
-                big = abs(LU[i, k])
-                p = i
-        piv[k] = p
-        if big == 0.0:
-            return False
-        if p != k:
-            for c in range(n):
-                tmp = LU[k, c]
-                LU[k, c] = LU[p, c]
-                LU[p, c] = tmp
-        inv = 1.0 / LU[k, k]
-        for i in range(k + 1, n):
-            LU[i, k] *= inv
-            f = LU[i, k]
-            if f != 0.0:
-                for c in range(k + 1, n):
-                    LU[i, c] -= f * LU[k, c]
-    return True
-
-
-@njit(cache=True)
-def _lu_solve(LU, piv, b, x):
-    n = LU.shape[0]
-    for i in range(n):
-        x[i] = b[i]
-    for k in range(n):
-        p = piv[k]
-        if p != k:
-            tmp = x[k]
-            x[k] = x[p]
-            x[p] = tmp
-    for i in range(n):
-        s = x[i]
-        for c in range(i):
-            s -= LU[i, c] * x[c]
-        x[i] = s
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        for c in range(i + 1, n):
-            s -= LU[i, c] * x[c]
-        x[i] = s / LU[i, i]
-
-
-@njit(cache=True)
 def _scaled_norm(v, scale):
     """sqrt(sum (v_i / scale_i)^2) [-]."""
     s = 0.0
@@ -586,7 +535,7 @@ def newton_kernel(
         LU[:, :] = J
         nj += 1
         fresh = True
-        if not _lu_factor(LU, piv):
+        if not lu_factor(LU, piv):
             info[0] = 0.0
             info[1] = 0.0
             info[2] = nj
@@ -598,7 +547,7 @@ def newton_kernel(
         if reuse:
             dx[:] = db
         else:
-            _lu_solve(LU, piv, Rv, dx)
+            lu_solve(LU, piv, Rv, dx)
         nr = 0.0
         n2 = 0.0
         worst = 0
@@ -634,7 +583,7 @@ def newton_kernel(
             residual_kernel(qn_, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
                             arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rn, diag)
             if natural:
-                _lu_solve(LU, piv, Rn, db)
+                lu_solve(LU, piv, Rn, db)
                 theta = _scaled_norm(db, max_step) / nd
                 ok = np.isfinite(theta) and theta < 1.0 - 0.25 * lam
                 slow = theta > refresh
@@ -662,7 +611,7 @@ def newton_kernel(
             LU[:, :] = J
             nj += 1
             fresh = True
-            if not _lu_factor(LU, piv):
+            if not lu_factor(LU, piv):
                 state[0] = 0
                 it_done = it
                 break
