@@ -53,6 +53,7 @@ from scipy.spatial.transform import Rotation
 
 from .coupling import AirVehicleCoupling
 from .errors import ConvergenceError, RailvizError
+from .exchange import CONVERGED, FALLBACK, exchange_kernel
 from .limits import locate_stop
 from .pneumatics.network import load_network
 from .pneumatics.network_stiff import ATOL, stiff_advance
@@ -62,7 +63,7 @@ from .track import Element, Track
 from .vehicle import QuasiStaticModel, QuasiStaticStepper, steady_curving
 from .vehicle.frames import BodyFrames, track_frames
 from .vehicle.quasistatic import D_NP, DW, EQUATIONS, NDIAG, NQ
-from .vehicle.steady import channels_from_arrays
+from .vehicle.steady import _CREEP_IDS, _FD_STEP, _MAX_STEP, _TOL_X, channels_from_arrays
 
 _PARAMS = Path(__file__).with_name("parameter_sets")
 BODIES = ("carbody", "bogie1", "bogie2", "wheelset1", "wheelset2", "wheelset3", "wheelset4")
@@ -186,6 +187,15 @@ class _Run:
         self.steps = self.newton_its = self.halvings = self.redos = 0
         self.max_defect = 0.0  # largest coupling defect left in an accepted step [kg/s]
         self.h_air = 0.0  # last step of the adaptive air integrator [s] (0: its first-step rule)
+        # constant arguments of the compiled exchange (solver.exchange.exchange_kernel)
+        m, a, cp = self.model, self.model.arrays, self.cp
+        self.vehicle_args = (a.body, a.el_i, a.el_f, a.arb, m.ctab, m.params.r0,
+                             _CREEP_IDS[m.creep_law], m.mu, m.G, _FD_STEP)
+        self.newton_args = (_TOL_X * 10.0, _MAX_STEP)
+        self.air_args = (cp.net.arrays, cp._nn, cp._iu, cp._node_a_arr, float(cp.P_at),
+                         *cp._sp_args)
+        self.input_args = (m._sg, m._lg, cp.theta_0, cp._dz_file,
+                           -1.0 if cp.dead_zone is None else float(cp.dead_zone))
 
     def air(self, y: np.ndarray, t: float, t_n: float, u: np.ndarray, u_n: np.ndarray,
             h0: float) -> tuple[np.ndarray, np.ndarray, float]:
@@ -348,6 +358,45 @@ def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     return q_new, extra, y_star, u_new
 
 
+def _compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y: np.ndarray,
+                       t: float, t_n: float, h_v: float, u: np.ndarray, u_star: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
+    """:func:`exchange_step` of a track step in one compiled call (:mod:`solver.exchange`):
+    (q, diag, y at t_n, inputs of q), or None when the step needs the Python path (full Newton,
+    closed-spring retry, halving; the stepper's Jacobian is then restored) or the adaptive air
+    integrator is chosen."""
+    st, cp = run.sc.solver, run.cp
+    if st.air_method != "rk4" or stepper._J is None:
+        return None
+    controlled = st.exchange == "controlled"
+    saved = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(), stepper._state.copy())
+    H = float(t_n - t)
+    n_sub = max(1, int(math.ceil(H / st.h_a - 1e-9)))
+    vent_j = cp.vent[0] - 1 if cp.vent is not None and t_n >= cp.vent[1] - 1e-12 else -1
+    q_out, qd_out = np.empty(NQ), np.empty(NQ)
+    diag, y_out, u_out = np.empty(NDIAG), np.empty_like(y), np.empty_like(u)
+    info = np.zeros(4)
+    try:
+        exchange_kernel(y, H, n_sub, u, u_star, stepper.q, stepper.qd, h_v, run.alpha,
+                        fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V), *run.vehicle_args,
+                        stepper._J, stepper._LU, stepper._piv, stepper._state, stepper.tol_f,
+                        *run.newton_args, stepper.damping == "natural",
+                        *run.air_args, cp._V_res if controlled else cp._V_zero, *run.input_args,
+                        vent_j, cp._theta_vent, controlled, st.coupling_iterations,
+                        st.exchange_tol, REDO_MAX, q_out, qd_out, diag, y_out, u_out, info)
+    except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
+        info[0] = FALLBACK
+    if info[0] != CONVERGED:
+        stepper._J[:], stepper._LU[:], stepper._piv[:], stepper._state[:] = saved
+        return None
+    stepper.q, stepper.qd = q_out, qd_out
+    run.newton_its += int(info[1])
+    run.redos += int(info[2])
+    run.max_defect = max(run.max_defect, float(info[3]))
+    run.h_air = 0.0
+    return q_out, diag, y_out, u_out
+
+
 # -- track runs -------------------------------------------------------------------------------
 def _step_size(track: Track, s_c: float, x_off: np.ndarray, V: float, sc: Scenario) -> float:
     """h_v [s] at carbody position s_c: short on transitions and near element boundaries."""
@@ -442,8 +491,12 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         return q_it, diag
 
     try:
-        q_new, diag, y_star, u_new = exchange_step(run, y, t, t_n, u, u_star, solve,
-                                                   lambda x: cp.inputs(x, fr, t_n))
+        fast = _compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star)
+        if fast is not None:
+            q_new, diag, y_star, u_new = fast
+        else:
+            q_new, diag, y_star, u_new = exchange_step(run, y, t, t_n, u, u_star, solve,
+                                                       lambda x: cp.inputs(x, fr, t_n))
     except ConvergenceError:
         stepper.q, stepper.qd = saved
         if h_v / 2 < st.h_v_min or depth >= 8:

@@ -189,16 +189,32 @@ def wheelset_contact_forces(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, 
     cos(gamma) w_y - n_y w_z, w_z = z_dot + y_c roll_dot, plus a normal contact damping
     c_n [N s/m] on the approach rate along n (N + N_d >= 0).
     """
+    inc = np.empty((2, 2, NCI))
+    contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip, c_n, out, inc)
+    return apply_contact(inc, k, F, M, diag, bd0)
+
+
+#: fields of a wheel-rail patch's contribution (see :func:`contact_increments`)
+(C_ACT, C_F0, C_F1, C_F2, C_M0, C_M1, C_M2, C_RFX, C_FX, C_NT, C_GAM, C_XI, C_ETA,
+ C_FT) = range(14)
+NCI = 14
+
+
+@njit(cache=True)
+def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip, c_n, out,
+                       inc):
+    """The wheel-rail forces of wheelset body k, per patch [s, p] into inc (2, 2, NCI): the
+    increments :func:`apply_contact` adds to F[k] [N], M[k] [N m], the axle torque and diag
+    (the physics of :func:`wheelset_contact_forces`)."""
     i = 5 * k
     y, z, ro, ya, dw = q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4]
     yd, zd, rod, yad = qd[i], qd[i + 1], qd[i + 2], qd[i + 3]
     pr = _rigid_roll(ctab, y)
     cr, sr = math.cos(pr), math.sin(pr)
-    torque = 0.0
     contact_kernel(ctab, y, z, ro, out)
     for s in range(2):
-        bd = bd0 + DW * s
         for p in range(2):
+            inc[s, p, C_ACT] = out[s, p, F_ACTIVE]
             if out[s, p, F_ACTIVE] <= 0.0:
                 continue
             gam = out[s, p, F_GAMMA]
@@ -234,24 +250,128 @@ def wheelset_contact_forces(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, 
             p2 = sr * yc - cr * r
             n1 = cr * ny - sr * cgam
             n2 = sr * ny + cr * cgam
-            F[k, 0] += Fc0
-            F[k, 1] += Fc1
-            F[k, 2] += Fc2
-            M[k, 0] += p1 * Fc2 - p2 * Fc1
-            M[k, 1] += p2 * Fc0 - p0 * Fc2 + Msp * n1
-            M[k, 2] += p0 * Fc1 - p1 * Fc0 + Msp * n2
-            torque -= r * Fx
-            diag[bd + D_Q] += Fc2
-            diag[bd + D_Y] += Fc1
+            inc[s, p, C_F0] = Fc0
+            inc[s, p, C_F1] = Fc1
+            inc[s, p, C_F2] = Fc2
+            inc[s, p, C_M0] = p1 * Fc2 - p2 * Fc1
+            inc[s, p, C_M1] = p2 * Fc0 - p0 * Fc2 + Msp * n1
+            inc[s, p, C_M2] = p0 * Fc1 - p1 * Fc0 + Msp * n2
+            inc[s, p, C_RFX] = r * Fx
+            inc[s, p, C_FX] = Fx
+            inc[s, p, C_NT] = Nt
+            inc[s, p, C_GAM] = gam
+            inc[s, p, C_XI] = xi
+            inc[s, p, C_ETA] = eta
+            inc[s, p, C_FT] = Ft
+
+
+@njit(cache=True, inline="always")
+def apply_contact(inc, k, F, M, diag, bd0):
+    """Add the patch contributions inc (2, 2, NCI) of :func:`contact_increments` to F[k],
+    M[k] and diag[bd0:]; returns the axle torque of the creep forces [N m]."""
+    torque = 0.0
+    for s in range(2):
+        bd = bd0 + DW * s
+        for p in range(2):
+            if inc[s, p, C_ACT] <= 0.0:
+                continue
+            F[k, 0] += inc[s, p, C_F0]
+            F[k, 1] += inc[s, p, C_F1]
+            F[k, 2] += inc[s, p, C_F2]
+            M[k, 0] += inc[s, p, C_M0]
+            M[k, 1] += inc[s, p, C_M1]
+            M[k, 2] += inc[s, p, C_M2]
+            torque -= inc[s, p, C_RFX]
+            diag[bd + D_Q] += inc[s, p, C_F2]
+            diag[bd + D_Y] += inc[s, p, C_F1]
             diag[bd + D_NP] += 1.0
-            diag[bd + D_FX] += Fx
-            diag[bd + D_N0 + p] = Nt
-            diag[bd + D_GMAX] = max(diag[bd + D_GMAX], gam)
+            diag[bd + D_FX] += inc[s, p, C_FX]
+            diag[bd + D_N0 + p] = inc[s, p, C_NT]
+            diag[bd + D_GMAX] = max(diag[bd + D_GMAX], inc[s, p, C_GAM])
             if p == 0:
-                diag[bd + D_XI] = xi
-                diag[bd + D_ETA] = eta
-                diag[bd + D_FT] = Ft
+                diag[bd + D_XI] = inc[s, p, C_XI]
+                diag[bd + D_ETA] = inc[s, p, C_ETA]
+                diag[bd + D_FT] = inc[s, p, C_FT]
     return torque
+
+
+@njit(cache=True, inline="always")
+def _element_forces(e, el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI):
+    """Contribution of suspension element e: force [N] and moment [N m] on body
+    A (0:3, 3:6) and those subtracted from body B (6:9, 9:12), each in its trajectory frame
+    about its CoG; air-spring deflection [m] and force [N] (12, 13) where it has one; in
+    row e of EI (n_elements, NEI)."""
+    kind, ka, kb, sidx = el_i[e, 0], el_i[e, 1], el_i[e, 2], el_i[e, 3]
+    uA0, uA1, uA2 = el_f[e, 0], el_f[e, 1], el_f[e, 2]
+    uB0, uB1, uB2 = el_f[e, 3], el_f[e, 4], el_f[e, 5]
+    # global attachment points
+    PA0 = Rg[ka, 0] + Ab[ka, 0, 0] * uA0 + Ab[ka, 0, 1] * uA1 + Ab[ka, 0, 2] * uA2
+    PA1 = Rg[ka, 1] + Ab[ka, 1, 0] * uA0 + Ab[ka, 1, 1] * uA1 + Ab[ka, 1, 2] * uA2
+    PA2 = Rg[ka, 2] + Ab[ka, 2, 0] * uA0 + Ab[ka, 2, 1] * uA1 + Ab[ka, 2, 2] * uA2
+    PB0 = Rg[kb, 0] + Ab[kb, 0, 0] * uB0 + Ab[kb, 0, 1] * uB1 + Ab[kb, 0, 2] * uB2
+    PB1 = Rg[kb, 1] + Ab[kb, 1, 0] * uB0 + Ab[kb, 1, 1] * uB1 + Ab[kb, 1, 2] * uB2
+    PB2 = Rg[kb, 2] + Ab[kb, 2, 0] * uB0 + Ab[kb, 2, 1] * uB1 + Ab[kb, 2, 2] * uB2
+    g0, g1, g2 = PB0 - PA0, PB1 - PA1, PB2 - PA2
+    d0 = Ab[ka, 0, 0] * g0 + Ab[ka, 1, 0] * g1 + Ab[ka, 2, 0] * g2
+    d1 = Ab[ka, 0, 1] * g0 + Ab[ka, 1, 1] * g1 + Ab[ka, 2, 1] * g2
+    d2 = Ab[ka, 0, 2] * g0 + Ab[ka, 1, 2] * g1 + Ab[ka, 2, 2] * g2
+    # arms in the frames (small-rotation velocities of the points)
+    aA0 = Arel[ka, 0, 0] * uA0 + Arel[ka, 0, 1] * uA1 + Arel[ka, 0, 2] * uA2
+    aA1 = Arel[ka, 1, 0] * uA0 + Arel[ka, 1, 1] * uA1 + Arel[ka, 1, 2] * uA2
+    aA2 = Arel[ka, 2, 0] * uA0 + Arel[ka, 2, 1] * uA1 + Arel[ka, 2, 2] * uA2
+    aB0 = Arel[kb, 0, 0] * uB0 + Arel[kb, 0, 1] * uB1 + Arel[kb, 0, 2] * uB2
+    aB1 = Arel[kb, 1, 0] * uB0 + Arel[kb, 1, 1] * uB1 + Arel[kb, 1, 2] * uB2
+    aB2 = Arel[kb, 2, 0] * uB0 + Arel[kb, 2, 1] * uB1 + Arel[kb, 2, 2] * uB2
+    wx, wy, wz = W[ka, 2], W[ka, 3], W[ka, 4]
+    vA0 = wy * aA2 - wz * aA1
+    vA1 = W[ka, 0] + wz * aA0 - wx * aA2
+    vA2 = W[ka, 1] + wx * aA1 - wy * aA0
+    wx, wy, wz = W[kb, 2], W[kb, 3], W[kb, 4]
+    v0 = wy * aB2 - wz * aB1 - vA0
+    v1 = W[kb, 0] + wz * aB0 - wx * aB2 - vA1
+    v2 = W[kb, 1] + wx * aB1 - wy * aB0 - vA2
+    dd0 = Arel[ka, 0, 0] * v0 + Arel[ka, 1, 0] * v1 + Arel[ka, 2, 0] * v2
+    dd1 = Arel[ka, 0, 1] * v0 + Arel[ka, 1, 1] * v1 + Arel[ka, 2, 1] * v2
+    dd2 = Arel[ka, 0, 2] * v0 + Arel[ka, 1, 2] * v1 + Arel[ka, 2, 2] * v2
+    f0 = 0.0
+    f1 = 0.0
+    f2 = 0.0
+    if kind == 0:
+        f0 = el_f[e, 6] * d0 + el_f[e, 9] * dd0 + el_f[e, 12]
+        f1 = el_f[e, 7] * d1 + el_f[e, 10] * dd1 + el_f[e, 13]
+        f2 = el_f[e, 8] * d2 + el_f[e, 11] * dd2 + el_f[e, 14]
+        if sidx >= 0:
+            f2 += F_AS[sidx] + k_AS[sidx] * d2
+            EI[e, 12] = d2
+            EI[e, 13] = F_AS[sidx] + k_AS[sidx] * d2 + el_f[e, 11] * dd2
+    else:  # lateral bump stop with clearance
+        gap = el_f[e, 15]
+        if d1 > gap:
+            f1 = el_f[e, 7] * (d1 - gap)
+        elif d1 < -gap:
+            f1 = el_f[e, 7] * (d1 + gap)
+    # force on A in A's frame
+    fA0 = Arel[ka, 0, 0] * f0 + Arel[ka, 0, 1] * f1 + Arel[ka, 0, 2] * f2
+    fA1 = Arel[ka, 1, 0] * f0 + Arel[ka, 1, 1] * f1 + Arel[ka, 1, 2] * f2
+    fA2 = Arel[ka, 2, 0] * f0 + Arel[ka, 2, 1] * f1 + Arel[ka, 2, 2] * f2
+    EI[e, 0] = fA0
+    EI[e, 1] = fA1
+    EI[e, 2] = fA2
+    EI[e, 3] = aA1 * fA2 - aA2 * fA1
+    EI[e, 4] = aA2 * fA0 - aA0 * fA2
+    EI[e, 5] = aA0 * fA1 - aA1 * fA0
+    # -f on B at P_A, as a vector: f_B = -A_B^T A_A f_A; arm from B's CoG in B's frame
+    _frame_transfer(A, ka, kb, fA0, fA1, fA2, fB)
+    e0, e1, e2 = PA0 - Rg[kb, 0], PA1 - Rg[kb, 1], PA2 - Rg[kb, 2]
+    r0_ = A[kb, 0, 0] * e0 + A[kb, 1, 0] * e1 + A[kb, 2, 0] * e2
+    r1_ = A[kb, 0, 1] * e0 + A[kb, 1, 1] * e1 + A[kb, 2, 1] * e2
+    r2_ = A[kb, 0, 2] * e0 + A[kb, 1, 2] * e1 + A[kb, 2, 2] * e2
+    EI[e, 6] = fB[0]
+    EI[e, 7] = fB[1]
+    EI[e, 8] = fB[2]
+    EI[e, 9] = r1_ * fB[2] - r2_ * fB[1]
+    EI[e, 10] = r2_ * fB[0] - r0_ * fB[2]
+    EI[e, 11] = r0_ * fB[1] - r1_ * fB[0]
 
 
 @njit(cache=True)
@@ -273,6 +393,29 @@ def residual_kernel(
     :func:`wheelset_contact_forces`). diag[D_BODY:] gets the total force and moment on each
     body (its trajectory frame, about its CoG).
     """
+    fresh = np.ones(NB, dtype=np.bool_)
+    residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
+                  ctab, r0, creep_law, mu, G, slip, c_n, R, diag, fresh, np.empty((NB, 3, 3)),
+                  np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
+                  np.empty((NB, 2)), np.empty((el_i.shape[0], NEI)),
+                  np.empty((4, 2, 2, NCI)))
+
+
+NEI = 14  # fields of a suspension element's contribution (forces, moments on A and B, spring)
+
+
+@njit(cache=True)
+def residual_core(
+    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
+    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, R, diag,
+    fresh, Arel, Ab, Rg, W, Fg, EI, CI,
+):
+    """:func:`residual_kernel` from parts: the kinematics and gravity of each body (Arel, Ab,
+    Rg, W, Fg), each suspension element's forces (EI) and each wheelset's contact (CI) are
+    computed where they depend on a body with ``fresh`` True and taken from those arrays
+    otherwise; the sums are always formed in the same order, so a residual in which some
+    bodies reuse the parts of an earlier call with their same unknowns equals, to the bit,
+    the residual computed afresh (the finite-difference Jacobian relies on this)."""
     qd = 2.0 * inv_h * (q - q_n) - qd_n
     for j in range(4):
         qd[15 + 5 * j + 4] = 0.0
@@ -280,99 +423,45 @@ def residual_kernel(
     M = np.zeros((NB, 3))
     axle = np.zeros(4)
     diag[:] = 0.0
-    Arel = np.empty((NB, 3, 3))
-    Ab = np.empty((NB, 3, 3))  # body axes in global: A Arel
-    Rg = np.empty((NB, 3))  # CoG, global
-    W = np.empty((NB, 5))  # y_dot, z_dot, roll_dot, pitch_dot, yaw_dot
     fB = np.empty(3)
     for k in range(NB):
-        y, z, ro, pi, ya, yd, zd, rod, pid, yad = _dofs(q, qd, k)
-        W[k, 0], W[k, 1], W[k, 2], W[k, 3], W[k, 4] = yd, zd, rod, pid, yad
-        _rot_into(ro, pi, ya, Arel[k])
-        hz = body[k, 4] + z
-        for a in range(3):
-            Rg[k, a] = O[k, a] + A[k, a, 1] * y + A[k, a, 2] * hz
-            for b in range(3):
-                Ab[k, a, b] = A[k, a, 0] * Arel[k, 0, b] + A[k, a, 1] * Arel[k, 1, b] + A[
-                    k, a, 2] * Arel[k, 2, b]
-        m = body[k, 0]
-        ck, sk = math.cos(phi_t[k]), math.sin(phi_t[k])
-        ac = V * V * kappa[k]
-        F[k, 1] += m * (g * sk - ac * ck)
-        F[k, 2] += m * (-g * ck - ac * sk)
+        if fresh[k]:
+            y, z, ro, pi, ya, yd, zd, rod, pid, yad = _dofs(q, qd, k)
+            W[k, 0], W[k, 1], W[k, 2], W[k, 3], W[k, 4] = yd, zd, rod, pid, yad
+            _rot_into(ro, pi, ya, Arel[k])
+            hz = body[k, 4] + z
+            for a in range(3):
+                Rg[k, a] = O[k, a] + A[k, a, 1] * y + A[k, a, 2] * hz
+                for b in range(3):
+                    Ab[k, a, b] = A[k, a, 0] * Arel[k, 0, b] + A[k, a, 1] * Arel[k, 1, b] + A[
+                        k, a, 2] * Arel[k, 2, b]
+            m = body[k, 0]
+            ck, sk = math.cos(phi_t[k]), math.sin(phi_t[k])
+            ac = V * V * kappa[k]
+            Fg[k, 0] = m * (g * sk - ac * ck)
+            Fg[k, 1] = m * (-g * ck - ac * sk)
+        F[k, 1] += Fg[k, 0]
+        F[k, 2] += Fg[k, 1]
     # suspension elements
     for e in range(el_i.shape[0]):
-        kind, ka, kb, sidx = el_i[e, 0], el_i[e, 1], el_i[e, 2], el_i[e, 3]
-        uA0, uA1, uA2 = el_f[e, 0], el_f[e, 1], el_f[e, 2]
-        uB0, uB1, uB2 = el_f[e, 3], el_f[e, 4], el_f[e, 5]
-        # global attachment points
-        PA0 = Rg[ka, 0] + Ab[ka, 0, 0] * uA0 + Ab[ka, 0, 1] * uA1 + Ab[ka, 0, 2] * uA2
-        PA1 = Rg[ka, 1] + Ab[ka, 1, 0] * uA0 + Ab[ka, 1, 1] * uA1 + Ab[ka, 1, 2] * uA2
-        PA2 = Rg[ka, 2] + Ab[ka, 2, 0] * uA0 + Ab[ka, 2, 1] * uA1 + Ab[ka, 2, 2] * uA2
-        PB0 = Rg[kb, 0] + Ab[kb, 0, 0] * uB0 + Ab[kb, 0, 1] * uB1 + Ab[kb, 0, 2] * uB2
-        PB1 = Rg[kb, 1] + Ab[kb, 1, 0] * uB0 + Ab[kb, 1, 1] * uB1 + Ab[kb, 1, 2] * uB2
-        PB2 = Rg[kb, 2] + Ab[kb, 2, 0] * uB0 + Ab[kb, 2, 1] * uB1 + Ab[kb, 2, 2] * uB2
-        g0, g1, g2 = PB0 - PA0, PB1 - PA1, PB2 - PA2
-        d0 = Ab[ka, 0, 0] * g0 + Ab[ka, 1, 0] * g1 + Ab[ka, 2, 0] * g2
-        d1 = Ab[ka, 0, 1] * g0 + Ab[ka, 1, 1] * g1 + Ab[ka, 2, 1] * g2
-        d2 = Ab[ka, 0, 2] * g0 + Ab[ka, 1, 2] * g1 + Ab[ka, 2, 2] * g2
-        # arms in the frames (small-rotation velocities of the points)
-        aA0 = Arel[ka, 0, 0] * uA0 + Arel[ka, 0, 1] * uA1 + Arel[ka, 0, 2] * uA2
-        aA1 = Arel[ka, 1, 0] * uA0 + Arel[ka, 1, 1] * uA1 + Arel[ka, 1, 2] * uA2
-        aA2 = Arel[ka, 2, 0] * uA0 + Arel[ka, 2, 1] * uA1 + Arel[ka, 2, 2] * uA2
-        aB0 = Arel[kb, 0, 0] * uB0 + Arel[kb, 0, 1] * uB1 + Arel[kb, 0, 2] * uB2
-        aB1 = Arel[kb, 1, 0] * uB0 + Arel[kb, 1, 1] * uB1 + Arel[kb, 1, 2] * uB2
-        aB2 = Arel[kb, 2, 0] * uB0 + Arel[kb, 2, 1] * uB1 + Arel[kb, 2, 2] * uB2
-        wx, wy, wz = W[ka, 2], W[ka, 3], W[ka, 4]
-        vA0 = wy * aA2 - wz * aA1
-        vA1 = W[ka, 0] + wz * aA0 - wx * aA2
-        vA2 = W[ka, 1] + wx * aA1 - wy * aA0
-        wx, wy, wz = W[kb, 2], W[kb, 3], W[kb, 4]
-        v0 = wy * aB2 - wz * aB1 - vA0
-        v1 = W[kb, 0] + wz * aB0 - wx * aB2 - vA1
-        v2 = W[kb, 1] + wx * aB1 - wy * aB0 - vA2
-        dd0 = Arel[ka, 0, 0] * v0 + Arel[ka, 1, 0] * v1 + Arel[ka, 2, 0] * v2
-        dd1 = Arel[ka, 0, 1] * v0 + Arel[ka, 1, 1] * v1 + Arel[ka, 2, 1] * v2
-        dd2 = Arel[ka, 0, 2] * v0 + Arel[ka, 1, 2] * v1 + Arel[ka, 2, 2] * v2
-        f0 = 0.0
-        f1 = 0.0
-        f2 = 0.0
-        if kind == 0:
-            f0 = el_f[e, 6] * d0 + el_f[e, 9] * dd0 + el_f[e, 12]
-            f1 = el_f[e, 7] * d1 + el_f[e, 10] * dd1 + el_f[e, 13]
-            f2 = el_f[e, 8] * d2 + el_f[e, 11] * dd2 + el_f[e, 14]
-            if sidx >= 0:
-                f2 += F_AS[sidx] + k_AS[sidx] * d2
-                diag[D_SPRING + sidx] = d2
-                diag[D_SPRING + 4 + sidx] = F_AS[sidx] + k_AS[sidx] * d2 + el_f[e, 11] * dd2
-        else:  # lateral bump stop with clearance
-            gap = el_f[e, 15]
-            if d1 > gap:
-                f1 = el_f[e, 7] * (d1 - gap)
-            elif d1 < -gap:
-                f1 = el_f[e, 7] * (d1 + gap)
-        # force on A in A's frame
-        fA0 = Arel[ka, 0, 0] * f0 + Arel[ka, 0, 1] * f1 + Arel[ka, 0, 2] * f2
-        fA1 = Arel[ka, 1, 0] * f0 + Arel[ka, 1, 1] * f1 + Arel[ka, 1, 2] * f2
-        fA2 = Arel[ka, 2, 0] * f0 + Arel[ka, 2, 1] * f1 + Arel[ka, 2, 2] * f2
-        F[ka, 0] += fA0
-        F[ka, 1] += fA1
-        F[ka, 2] += fA2
-        M[ka, 0] += aA1 * fA2 - aA2 * fA1
-        M[ka, 1] += aA2 * fA0 - aA0 * fA2
-        M[ka, 2] += aA0 * fA1 - aA1 * fA0
-        # -f on B at P_A, as a vector: f_B = -A_B^T A_A f_A; arm from B's CoG in B's frame
-        _frame_transfer(A, ka, kb, fA0, fA1, fA2, fB)
-        e0, e1, e2 = PA0 - Rg[kb, 0], PA1 - Rg[kb, 1], PA2 - Rg[kb, 2]
-        r0_ = A[kb, 0, 0] * e0 + A[kb, 1, 0] * e1 + A[kb, 2, 0] * e2
-        r1_ = A[kb, 0, 1] * e0 + A[kb, 1, 1] * e1 + A[kb, 2, 1] * e2
-        r2_ = A[kb, 0, 2] * e0 + A[kb, 1, 2] * e1 + A[kb, 2, 2] * e2
-        F[kb, 0] -= fB[0]
-        F[kb, 1] -= fB[1]
-        F[kb, 2] -= fB[2]
-        M[kb, 0] -= r1_ * fB[2] - r2_ * fB[1]
-        M[kb, 1] -= r2_ * fB[0] - r0_ * fB[2]
-        M[kb, 2] -= r0_ * fB[1] - r1_ * fB[0]
+        ka, kb, sidx = el_i[e, 1], el_i[e, 2], el_i[e, 3]
+        if fresh[ka] or fresh[kb]:
+            _element_forces(e, el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI)
+        if sidx >= 0 and el_i[e, 0] == 0:
+            diag[D_SPRING + sidx] = EI[e, 12]
+            diag[D_SPRING + 4 + sidx] = EI[e, 13]
+        F[ka, 0] += EI[e, 0]
+        F[ka, 1] += EI[e, 1]
+        F[ka, 2] += EI[e, 2]
+        M[ka, 0] += EI[e, 3]
+        M[ka, 1] += EI[e, 4]
+        M[ka, 2] += EI[e, 5]
+        F[kb, 0] -= EI[e, 6]
+        F[kb, 1] -= EI[e, 7]
+        F[kb, 2] -= EI[e, 8]
+        M[kb, 0] -= EI[e, 9]
+        M[kb, 1] -= EI[e, 10]
+        M[kb, 2] -= EI[e, 11]
     # anti-roll bars
     for e in range(arb.shape[0]):
         ka, kb = int(arb[e, 0]), int(arb[e, 1])
@@ -392,8 +481,10 @@ def residual_kernel(
         Iy = body[k, 2]
         M[k, 0] += Iy * Om * (V * kappa[k] + qd[i + 3])
         M[k, 2] -= Iy * Om * qd[i + 2]
-        axle[j] = wheelset_contact_forces(q, qd, k, kappa[k], V, Vr, ctab, r0, creep_law, mu,
-                                          G, slip, c_n, out, F, M, diag, DW * 2 * j)
+        if fresh[k]:
+            contact_increments(q, qd, k, kappa[k], V, Vr, ctab, r0, creep_law, mu, G, slip, c_n,
+                               out, CI[j])
+        axle[j] = apply_contact(CI[j], k, F, M, diag, DW * 2 * j)
     for k in range(NB):
         for a in range(3):
             diag[D_BODY + 3 * k + a] = F[k, a]
@@ -466,19 +557,40 @@ def jacobian_kernel(
     touch = np.empty((NB, NB), dtype=np.bool_)
     colour = np.empty(NB, dtype=np.int64)
     n_col = _fd_colouring(el_i, arb, touch, colour)
+    # the parts of every body at q, once; each stepped residual recomputes only the parts
+    # that depend on the stepped bodies (residual_core), the others are the same bits
+    ne = el_i.shape[0]
+    base = (np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
+            np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)))
+    work = (np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
+            np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)))
+    fresh = np.ones(NB, dtype=np.bool_)
+    residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
+                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag, fresh, base[0],
+                  base[1], base[2], base[3], base[4], base[5], base[6])
     qq = q.copy()
     for grp in range(n_col):
+        # the group's parts are recomputed in every call below; the others stay those at q
+        for b in range(NB):
+            fresh[b] = colour[b] == grp
+        work[0][...] = base[0]
+        work[1][...] = base[1]
+        work[2][...] = base[2]
+        work[3][...] = base[3]
+        work[4][...] = base[4]
+        work[5][...] = base[5]
+        work[6][...] = base[6]
         for i in range(5):
-            for b in range(NB):
-                if colour[b] == grp:
-                    qq[5 * b + i] = q[5 * b + i] + h[5 * b + i]
-            residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
-                            F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag)
-            for b in range(NB):
-                if colour[b] == grp:
-                    qq[5 * b + i] = q[5 * b + i] - h[5 * b + i]
-            residual_kernel(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
-                            F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rm, diag)
+            for sgn in range(2):
+                for b in range(NB):
+                    if colour[b] == grp:
+                        c = 5 * b + i
+                        qq[c] = q[c] + h[c] if sgn == 0 else q[c] - h[c]
+                Rs = Rp if sgn == 0 else Rm
+                residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
+                              arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rs, diag,
+                              fresh, work[0], work[1], work[2], work[3], work[4], work[5],
+                              work[6])
             for b in range(NB):
                 if colour[b] == grp:
                     c = 5 * b + i

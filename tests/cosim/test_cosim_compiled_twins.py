@@ -1,10 +1,14 @@
 """The compiled twins used for speed give the results of the Python code they replace, to the bit:
-the full Newton (stepper fallback, rig), the air-spring forces and the air channels of a run."""
+the full Newton (stepper fallback, rig), the air-spring forces, the air channels of a run and
+the compiled macro step of the co-simulation."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from conftest import SAMPLES
 
+from solver import load_scenario, simulate
 from solver.cosim import air_network
 from solver.coupling import AirVehicleCoupling
 from solver.vehicle import QuasiStaticModel
@@ -73,3 +77,45 @@ def test_mass_balance_rows_equal_the_per_row_balance():
     rows = cp.mass_balance_rows(Y[0], Y)
     for r, y in enumerate(Y):
         assert np.array_equal(rows[r], cp.mass_balance(Y[0], y))
+
+
+@pytest.mark.parametrize("settings", [
+    {"scenario.s_end": None},  # whole curve, controlled exchange (Aitken-relaxed redos)
+    {"solver.exchange": "explicit"},
+    {"solver.exchange": "explicit", "solver.coupling_iterations": 2},
+    {"solver.rates": "paper"},
+    {"lv.dead_zone_deg": 2.0, "air.fault.vent_spring": 2, "air.fault.t_start": 3.0},
+])
+def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, settings):
+    # the curve entry (transition, element boundaries, LV switching; the whole curve also has
+    # steps that need the full Newton, where the compiled step hands back to Python): every
+    # channel and every counter of the run with the compiled macro step equals the run with
+    # the Python path
+    import solver.cosim as cosim
+
+    ov = {"scenario.s_end": 120.0, **settings}
+    if ov["scenario.s_end"] is None:
+        del ov["scenario.s_end"]
+    compiled = cosim._compiled_exchange
+    handed_back = []
+
+    def counted(*a, **k):
+        out = compiled(*a, **k)
+        handed_back.append(out is None)
+        return out
+
+    monkeypatch.setattr(cosim, "_compiled_exchange", counted)
+    fast = simulate(load_scenario(SAMPLES / "single_curve_r160.toml", **ov))
+    monkeypatch.setattr(cosim, "_compiled_exchange", lambda *a, **k: None)
+    slow = simulate(load_scenario(SAMPLES / "single_curve_r160.toml", **ov))
+    assert fast.complete and slow.complete
+    assert sum(handed_back) < len(handed_back) / 10  # the compiled step does the work
+    if "scenario.s_end" not in ov:
+        assert sum(handed_back) > 0  # ... and the hand-back with the Jacobian restored is used
+    for key in ("steps", "newton_iterations", "halvings", "exchange_redos",
+                "max_coupling_defect_kg_s"):
+        assert fast.meta[key] == slow.meta[key], key
+    assert slow.meta["exchange_redos"] > 0 or settings.get("solver.exchange") == "explicit"
+    assert set(fast.data) == set(slow.data)
+    for name, v in slow.data.items():
+        assert np.array_equal(np.asarray(fast.data[name]), np.asarray(v), equal_nan=True), name
