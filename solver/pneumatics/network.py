@@ -146,20 +146,28 @@ def _derived_constants(kind: str, row: np.ndarray, R_gas: float) -> None:
         row[D0:D0 + 5] = nozzle_constants(k, R_gas)
 
 
-def _power_tables(vol_i: np.ndarray, vol_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _power_tables(vol_i: np.ndarray, vol_f: np.ndarray, link_i: np.ndarray,
+                  link_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Stacked tables of :func:`~solver.pneumatics.power_table.power_table`, one per distinct
-    polytropic index of the volumes, and each volume's table in ``vol_i[:, 3]`` (-1: none)."""
-    kappas: list[float] = []
+    exponent: the polytropic indices of the volumes (table in ``vol_i[:, 3]``, -1: none) and
+    1/k of the levelling valves' nozzle law (``link_i[:, 6]``)."""
+    exps: list[float] = []
     tables = []
-    for i in range(vol_i.shape[0]):
-        kap = float(vol_f[i, 3])
-        if kap not in kappas:
-            tab = power_table(kap)
+
+    def index(e: float) -> int:
+        if e not in exps:
+            tab = power_table(e)
             if tab is None:
-                continue
-            kappas.append(kap)
+                return -1
+            exps.append(e)
             tables.append(tab)
-        vol_i[i, 3] = kappas.index(kap)
+        return exps.index(e)
+
+    for i in range(vol_i.shape[0]):
+        vol_i[i, 3] = index(float(vol_f[i, 3]))
+    for l in range(link_i.shape[0]):
+        if link_i[l, 0] == LEVELLING_VALVE:
+            link_i[l, 6] = index(float(link_f[l, D0]))
     if not tables:
         return np.zeros((1, 1, ROW)), np.zeros((1, N_SERIES))
     return np.stack([t[0] for t in tables]), np.stack([t[1] for t in tables])
@@ -321,7 +329,7 @@ class PneumaticNetwork:
             else:
                 vol_f[i, 0] = float(v.V)
         bnd_f = np.array([(b.P, b.T) for b in boundaries], float).reshape(nb, 2)
-        link_i = np.full((nl, 6), -1, np.int64)
+        link_i = np.full((nl, 7), -1, np.int64)
         link_f = np.zeros((nl, NF))
         tables = [lk for lk in links if lk.kind in TABLE_KINDS]
         tab_x = np.zeros((max(len(tables), 1), NS))
@@ -383,7 +391,7 @@ class PneumaticNetwork:
                 tab_n[n_tab] = len(x)
                 link_i[l, 5] = n_tab
                 n_tab += 1
-        pw_rows, pw_coef = _power_tables(vol_i, vol_f)
+        pw_rows, pw_coef = _power_tables(vol_i, vol_f, link_i, link_f)
         self.arrays = (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n,
                        self.R_gas, pw_rows, pw_coef)
         #: spring volume name -> :class:`AirSpring` (area, stopper) when read from a file

@@ -21,7 +21,8 @@ vol_i   (nv, 4)     shape kind of V (-1: rigid), index of its input, shape point
 vol_f   (nv, 5)     V [m^3] (rigid), P_0 [Pa], rho_0 [kg/m^3], kappa [-], T_0 [K]
 sh_x/y  (nv, NS)    points of the volume shapes V(x)
 bnd_f   (nb, 2)     boundary P [Pa], T [K]
-link_i  (nl, 6)     kind code, nodes a, b, c (-1: two-port), input index, table index
+link_i  (nl, 7)     kind code, nodes a, b, c (-1: two-port), input index, table index,
+                    power table of 1/k (levelling valves)
 link_f  (nl, NF)    parameters (KIND_PARAMS order, SI), derived constants from D0
 tab_x/y (nt, NS)    tables of LVs (theta -> q_ref) and compressors (P_to -> q), tab_n points
 R_gas   float       gas constant [J/(kg K)]
@@ -51,10 +52,16 @@ import math
 import numpy as np
 from numba import njit
 
-from .air_spring import shape_value_row
+from .air_spring import SHAPE_POLY, shape_value_row
 from .diff_pressure_valve import dpv_mass_flow_c
-from .levelling_valve import lv_reference_flow_row, lv_scaled_flow_c
-from .orifice import isentropic_nozzle_mass_flow_c, iso6358_mass_flow, power_law_mass_flow_c
+from .levelling_valve import lv_reference_flow_row
+from .orifice import (
+    isentropic_nozzle_mass_flow_c,
+    iso6358_mass_flow,
+    nozzle_flow_tail,
+    nozzle_reduced_ratio,
+    power_law_mass_flow_c,
+)
 from .power_table import table_power_c, table_row
 from .proportional_valve import spool_areas
 
@@ -99,18 +106,20 @@ def _node_T(P_n, T_n, rho_n, R_gas):
 
 @njit(cache=True, error_model="numpy")
 def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
-            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T, rho, Vc, lc, mode):
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T, rho, xs, Vc, lc, mode):
     """MODE_ADVANCE: ``n_sub`` RK4 steps of H/n_sub [s] on ``yc`` in place (inputs linear from
     ``u_n`` to ``u_np1``), then ``dy``, ``q``, ``P``, ``T`` at (yc, u_np1) (n_sub = 0: only
     those, i.e. the RHS). MODE_STATES: only ``P``, ``T`` from the masses ``yc``, inputs
     ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``. Work arrays:
-    ``rho`` (n_nodes) densities (-1: take ``T``), ``Vc`` (nv) volumes and ``lc`` (nl, 3)
+    ``K`` (5, n_y) the stage derivatives (row 4: at the end), ``rho`` (n_nodes) densities
+    (-1: take ``T``), ``xs`` (2, nv) rho/rho_0 and its power, ``Vc`` (nv) volumes and ``lc`` (nl, 3)
     input-dependent link values (q_ref or spool areas, open path) at the inputs ``us``."""
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
     nb = bnd_f.shape[0]
     nl = link_i.shape[0]
     nu = u_n.shape[0]
+    nvy = min(nv, n_y)
     h = H / n_sub if n_sub > 0 else 0.0
     # boundary states are constant; MODE_FLOWS takes every T as given
     for j in range(nb):
@@ -120,36 +129,45 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
         rho[nv + j] = -1.0
     for i in range(nv):
         rho[i] = -1.0
-    key = math.nan  # stage time fraction of the inputs in us, Vc, lc (-1: u_np1)
+        Vc[i] = vol_f[i, 0]  # rigid volumes; shapes below
     for k in range(n_sub + 1):
         last = k == n_sub
         for st in range(1 if last else 4):
             # stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1: stages 2 and 3 share them,
-            # and stage 4 shares them with stage 1 of the next step, so everything that
-            # depends on the inputs only is evaluated when they change
-            s_u = -1.0 if last else (
-                (k + (0.0 if st == 0 else (1.0 if st == 3 else 0.5))) / n_sub)
-            if s_u != key:
-                key = s_u
+            # and stage 4 shares them with stage 1 of the next step ((k + 1.0) and
+            # (k + 1) + 0.0 are the same double), so everything that depends on the inputs
+            # only is evaluated where they change: stages 2 and 4, the first and the end
+            if last or st == 1 or st == 3 or (k == 0 and st == 0):
                 if last:
                     for j in range(nu):
                         us[j] = u_np1[j]
                 else:
+                    s_u = (k + (0.0 if st == 0 else (1.0 if st == 3 else 0.5))) / n_sub
                     for j in range(nu):
                         us[j] = u_n[j] + s_u * (u_np1[j] - u_n[j])
                 if mode != MODE_FLOWS:
                     for i in range(nv):
-                        V = vol_f[i, 0]
-                        if vol_i[i, 0] >= 0:
+                        if vol_i[i, 0] < 0:
+                            continue
+                        if vol_i[i, 0] == SHAPE_POLY:  # shape_value_row's sum, inline
+                            xv = us[vol_i[i, 1]]
+                            V = 0.0
+                            for n in range(vol_i[i, 2] - 1, -1, -1):
+                                V = V * xv + sh_y[i, n]
+                        else:
                             V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2],
                                                 us[vol_i[i, 1]])
                         Vc[i] = V
                 for l in range(nl):
                     kind = link_i[l, 0]
                     if kind == LEVELLING_VALVE:
-                        t = link_i[l, 5]
-                        lc[l, 0] = lv_reference_flow_row(us[link_i[l, 4]], tab_x, tab_y, t,
-                                                         tab_n[t], link_f[l, 0])
+                        th = us[link_i[l, 4]]
+                        q_ref = 0.0  # in the dead zone (as lv_reference_flow_row says)
+                        if abs(th) > link_f[l, 0]:
+                            t = link_i[l, 5]
+                            q_ref = lv_reference_flow_row(th, tab_x, tab_y, t, tab_n[t],
+                                                          link_f[l, 0])
+                        lc[l, 0] = q_ref
                     elif kind == MASS_SOURCE:
                         lc[l, 0] = link_f[l, 0] * us[link_i[l, 4]]
                     elif kind == PROP_VALVE:
@@ -157,16 +175,18 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                                                          link_f[l, 2], link_f[l, 3])
                     if link_i[l, 3] >= 0:  # three-port: the input picks the open path
                         lc[l, 2] = 1.0 if us[link_i[l, 4]] > 0.0 else 0.0
+            # stage masses (the link accumulators do not enter the right-hand side)
             if st == 0:
-                for i in range(n_y):
+                for i in range(nvy):
                     yt[i] = yc[i]
             elif st == 3:
-                for i in range(n_y):
+                for i in range(nvy):
                     yt[i] = yc[i] + h * K[2, i]
             else:
-                for i in range(n_y):
+                for i in range(nvy):
                     yt[i] = yc[i] + 0.5 * h * K[st - 1, i]
-            # node states: polytropic volumes (paper eq. 5); T only where needed (_node_T)
+            # node states: polytropic volumes (paper eq. 5); T only where needed (_node_T).
+            # First all densities (independent divisions), then the powers.
             if mode != MODE_FLOWS:
                 for i in range(nv):
                     if yt[i] <= 0.0:
@@ -175,29 +195,36 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                         rho[i] = -1.0
                     else:
                         r = yt[i] / Vc[i]
-                        x = r / vol_f[i, 2]
-                        # x ** kappa: from the table where it gives the same bits
-                        px = -1.0
+                        rho[i] = r
+                        xs[0, i] = r / vol_f[i, 2]
+                for i in range(nv):  # no calls here: a mispredicted fallback stalls less below
+                    if rho[i] >= 0.0:
+                        x = xs[0, i]
                         t = vol_i[i, 3]
                         row = table_row(x) if t >= 0 else -1
+                        px = -1.0  # x ** kappa from the table where it gives the same bits
                         if row >= 0:
                             px = table_power_c(x, pw_r[t, row, 0], pw_r[t, row, 1],
                                                pw_r[t, row, 2], pw_r[t, row, 3],
                                                pw_r[t, row, 4], pw_r[t, row, 5],
-                                               pw_r[t, row, 6], pw_c[t, 0], pw_c[t, 1],
-                                               pw_c[t, 2], pw_c[t, 3], pw_c[t, 4])
+                                               pw_r[t, row, 6], pw_r[t, row, 7], pw_c[t, 0],
+                                               pw_c[t, 1], pw_c[t, 2], pw_c[t, 3], pw_c[t, 4])
+                        xs[1, i] = px
+                for i in range(nv):
+                    if rho[i] >= 0.0:
+                        px = xs[1, i]
                         if px < 0.0:
-                            px = x ** vol_f[i, 3]
+                            px = xs[0, i] ** vol_f[i, 3]
                         P[i] = vol_f[i, 1] * px
-                        rho[i] = r
                         if last:
-                            T[i] = P[i] / (r * R_gas)
+                            T[i] = P[i] / (rho[i] * R_gas)
             if mode == MODE_STATES:
                 return
-            # link flows and mass balance (MODE_FLOWS: flows only, dy untouched)
+            # link flows and mass balance into K[kr] (MODE_FLOWS: flows only)
+            kr = 4 if last else st
             if mode != MODE_FLOWS:
                 for i in range(nv):
-                    dy[i] = 0.0
+                    K[kr, i] = 0.0
             for l in range(nl):
                 kind = link_i[l, 0]
                 a = link_i[l, 1]
@@ -213,12 +240,38 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                 elif kind == LEVELLING_VALVE:
                     q_ref = lc[l, 0]
                     if q_ref != 0.0:
-                        ql = lv_scaled_flow_c(q_ref, P[a], _node_T(P[a], T[a], rho[a], R_gas),
-                                              P[b], _node_T(P[b], T[b], rho[b], R_gas),
-                                              P[c], _node_T(P[c], T[c], rho[c], R_gas),
-                                              link_f[l, 8], link_f[l, 9], link_f[l, D0],
-                                              link_f[l, D0 + 1], link_f[l, D0 + 2],
-                                              link_f[l, D0 + 3], link_f[l, D0 + 4], link_f[l, 7])
+                        # lv_scaled_flow_c written out: the nozzle law (unit area) on the open
+                        # path, T only of the upstream node, r^(1/k) from a table
+                        n_1, n_2, ref = (b, a, link_f[l, 8]) if q_ref > 0.0 else (
+                            a, c, link_f[l, 9])
+                        if P[n_1] >= P[n_2]:
+                            n_u, n_d, cfa = n_1, n_2, 1.0
+                        else:
+                            n_u, n_d, cfa = n_2, n_1, -1.0
+                        noz = 0.0
+                        if cfa < 0.0 or P[n_u] > 0.0:
+                            rr, sc = nozzle_reduced_ratio(P[n_d] / P[n_u], link_f[l, 7])
+                            if rr >= 1.0:
+                                psi = 0.0
+                            elif rr <= link_f[l, D0 + 4]:
+                                psi = sc * link_f[l, D0 + 2]
+                            else:
+                                r_1k = -1.0
+                                t = link_i[l, 6]
+                                row = table_row(rr) if t >= 0 else -1
+                                if row >= 0:
+                                    r_1k = table_power_c(
+                                        rr, pw_r[t, row, 0], pw_r[t, row, 1], pw_r[t, row, 2],
+                                        pw_r[t, row, 3], pw_r[t, row, 4], pw_r[t, row, 5],
+                                        pw_r[t, row, 6], pw_r[t, row, 7], pw_c[t, 0],
+                                        pw_c[t, 1], pw_c[t, 2], pw_c[t, 3], pw_c[t, 4])
+                                if r_1k < 0.0:
+                                    r_1k = rr ** link_f[l, D0] if rr > 0.0 else 0.0
+                                psi = nozzle_flow_tail(rr, r_1k, sc, link_f[l, D0 + 1],
+                                                       link_f[l, D0 + 2], link_f[l, D0 + 3])
+                            noz = cfa * P[n_u] / math.sqrt(
+                                _node_T(P[n_u], T[n_u], rho[n_u], R_gas)) * psi
+                        ql = q_ref * noz / ref
                 elif kind == ISO6358:
                     ql = iso6358_mass_flow(P[a], P[b], _node_T(P[a], T[a], rho[a], R_gas),
                                            _node_T(P[b], T[b], rho[b], R_gas), link_f[l, 0],
@@ -260,24 +313,25 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                     # exhaust a -> c carries -q (each may reverse with the pressures)
                     if lc[l, 2] > 0.0:
                         src, dst, mag = b, a, ql
-                        dy[nv + l] = ql
-                        dy[nv + nl + l] = 0.0
+                        K[kr, nv + l] = ql
+                        K[kr, nv + nl + l] = 0.0
                     else:
                         src, dst, mag = a, c, -ql
-                        dy[nv + l] = 0.0
-                        dy[nv + nl + l] = -ql
+                        K[kr, nv + l] = 0.0
+                        K[kr, nv + nl + l] = -ql
                 else:
                     src, dst, mag = a, b, ql  # signed: q > 0 from a to b
-                    dy[nv + l] = ql if ql > 0.0 else 0.0
-                    dy[nv + nl + l] = -ql if ql < 0.0 else 0.0
+                    K[kr, nv + l] = ql if ql > 0.0 else 0.0
+                    K[kr, nv + nl + l] = -ql if ql < 0.0 else 0.0
                 if src < nv:
-                    dy[src] -= mag
+                    K[kr, src] -= mag
                 if dst < nv:
-                    dy[dst] += mag
+                    K[kr, dst] += mag
             if mode == MODE_FLOWS:
                 return
-            for i in range(n_y):
-                K[st, i] = dy[i]
+            if last:
+                for i in range(n_y):
+                    dy[i] = K[4, i]
         if not last:
             for i in range(n_y):
                 yc[i] = yc[i] + h / 6.0 * (K[0, i] + 2.0 * K[1, i] + 2.0 * K[2, i] + K[3, i])
@@ -290,12 +344,13 @@ def _run_kernel(yc, H, n_sub, u_n, u_np1, net, dy, q, P, T, mode):
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
-    K = np.empty((4, n_y))
+    K = np.empty((5, n_y))
     yt = np.empty(n_y)
     us = np.empty(u_n.shape[0])
     _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
             tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T,
-            np.empty(nv + bnd_f.shape[0]), np.empty(nv), np.zeros((nl, 3)), mode)
+            np.empty(nv + bnd_f.shape[0]), np.empty((2, nv)), np.empty(nv), np.zeros((nl, 3)),
+            mode)
 
 
 @njit(cache=True, error_model="numpy")

@@ -51,6 +51,8 @@ __all__ = [
     "isentropic_nozzle_mass_flow_c",
     "nozzle_constants",
     "nozzle_flow_function_c",
+    "nozzle_flow_tail",
+    "nozzle_reduced_ratio",
     "power_law_mass_flow",
     "power_law_mass_flow_c",
 ]
@@ -212,16 +214,35 @@ def nozzle_flow_function_c(
 ) -> float:
     """:func:`nozzle_flow_function` [sqrt(kg K/J)] with the constants of
     :func:`nozzle_constants` precomputed (``inv_k``, ``crit``, ``r_chk`` [-], ``C1``, ``C2``
-    [sqrt(kg K/J)]); ``r``, ``r_lin`` [-]."""
-    scale = 1.0
-    if r > r_lin:  # straight line from psi(r_lin) to psi(1) = 0
-        scale = (1.0 - r) / (1.0 - r_lin)
-        r = r_lin
+    [sqrt(kg K/J)]); ``r``, ``r_lin`` [-]. Assembled from :func:`nozzle_reduced_ratio` and
+    :func:`nozzle_flow_tail` (compiled networks evaluate the power r^(1/k) in between from a
+    table)."""
+    r, scale = nozzle_reduced_ratio(r, r_lin)
     if r >= 1.0:
         return 0.0
-    if r <= r_chk:  # surely choked: the test below would say so too
+    if r <= r_chk:  # surely choked: the test in nozzle_flow_tail would say so too
         return scale * C1
-    r_1k = r**inv_k if r > 0.0 else 0.0
+    return nozzle_flow_tail(r, r**inv_k if r > 0.0 else 0.0, scale, crit, C1, C2)
+
+
+@njit(cache=True, error_model="numpy")
+def nozzle_reduced_ratio(r: float, r_lin: float) -> tuple[float, float]:
+    """(r, scale) [-] of the flow function at pressure ratio ``r`` [-]: above ``r_lin`` [-] the
+    function is the straight line from psi(r_lin) to psi(1) = 0, i.e. scale psi(r_lin)."""
+    scale = 1.0
+    if r > r_lin:
+        scale = (1.0 - r) / (1.0 - r_lin)
+        r = r_lin
+    return r, scale
+
+
+@njit(cache=True, error_model="numpy")
+def nozzle_flow_tail(
+    r: float, r_1k: float, scale: float, crit: float, C1: float, C2: float
+) -> float:
+    """Flow function [sqrt(kg K/J)] at the reduced ratio ``r`` [-] (r_chk < r < 1) given
+    ``r_1k`` = r^(1/k) [-] and the line factor ``scale`` [-]; ``crit`` [-], ``C1``, ``C2``
+    [sqrt(kg K/J)] as in :func:`nozzle_constants`."""
     # r <= P_cr  <=>  r^((k-1)/k) = r / r^(1/k) <= 2/(k+1)  (no second power needed)
     if r <= 0.0 or r / r_1k <= crit:
         return scale * C1
