@@ -90,6 +90,7 @@ D0 = 10  # first column of the derived per-link constants (band slope, nozzle co
 # constants (band slopes, nozzle constants) are precomputed by the builder into link_f[:, D0:];
 # all of it evaluates the same expressions as before, so results are identical to the bit.
 MODE_ADVANCE, MODE_STATES, MODE_FLOWS = 0, 1, 2
+KB = 32  # RK4 steps per block of precomputed input-dependent values
 
 
 @njit(cache=True, error_model="numpy")
@@ -105,20 +106,67 @@ def _node_T(P_n, T_n, rho_n, R_gas):
 
 
 @njit(cache=True, error_model="numpy")
+def _input_block(VB, LB, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, link_i, link_f,
+                 tab_x, tab_y, tab_n):
+    """Everything that depends on the inputs only, at the stage times of RK4 steps k0 ..
+    k0 + kb - 1: row m of ``VB`` (volumes [m^3]) and ``LB`` (per link: q_ref [kg/s] or
+    spool areas [m^2], open path) at t_n + (k0 + m/2) h (the stage times (k + c) h, c = 0,
+    1/2, 1; computed as (k + c)/n_sub like the stages themselves); kb = 0: one row, at u_np1.
+    One loop per volume or link over the times, called once per block of steps."""
+    nm = 2 * kb + 1 if kb > 0 else 1
+    for i in range(vol_i.shape[0]):
+        for m in range(nm):
+            VB[m, i] = vol_f[i, 0]  # rigid
+        if vol_i[i, 0] < 0:
+            continue
+        j = vol_i[i, 1]
+        for m in range(nm):
+            xv = u_np1[j] if kb == 0 else (u_n[j] + (k0 + (m >> 1) + 0.5 * (m & 1)) / n_sub
+                                           * (u_np1[j] - u_n[j]))
+            if vol_i[i, 0] == SHAPE_POLY:  # shape_value_row's sum, inline
+                V = 0.0
+                for n in range(vol_i[i, 2] - 1, -1, -1):
+                    V = V * xv + sh_y[i, n]
+            else:
+                V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2], xv)
+            VB[m, i] = V
+    for l in range(link_i.shape[0]):
+        kind = link_i[l, 0]
+        j = link_i[l, 4]
+        if j < 0:
+            continue
+        for m in range(nm):
+            uj = u_np1[j] if kb == 0 else (u_n[j] + (k0 + (m >> 1) + 0.5 * (m & 1)) / n_sub
+                                           * (u_np1[j] - u_n[j]))
+            if kind == LEVELLING_VALVE:
+                q_ref = 0.0  # in the dead zone (as lv_reference_flow_row says)
+                if abs(uj) > link_f[l, 0]:
+                    t = link_i[l, 5]
+                    q_ref = lv_reference_flow_row(uj, tab_x, tab_y, t, tab_n[t], link_f[l, 0])
+                LB[m, 3 * l] = q_ref
+            elif kind == MASS_SOURCE:
+                LB[m, 3 * l] = link_f[l, 0] * uj
+            elif kind == PROP_VALVE:
+                LB[m, 3 * l], LB[m, 3 * l + 1] = spool_areas(uj, link_f[l, 1], link_f[l, 2],
+                                                             link_f[l, 3])
+            LB[m, 3 * l + 2] = 1.0 if uj > 0.0 else 0.0  # three-port: the open path
+
+
+@njit(cache=True, error_model="numpy")
 def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
-            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T, rho, xs, Vc, lc, mode):
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T, rho, xs, VB, LB, mode):
     """MODE_ADVANCE: ``n_sub`` RK4 steps of H/n_sub [s] on ``yc`` in place (inputs linear from
     ``u_n`` to ``u_np1``), then ``dy``, ``q``, ``P``, ``T`` at (yc, u_np1) (n_sub = 0: only
     those, i.e. the RHS). MODE_STATES: only ``P``, ``T`` from the masses ``yc``, inputs
     ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``. Work arrays:
     ``K`` (5, n_y) the stage derivatives (row 4: at the end), ``rho`` (n_nodes) densities
-    (-1: take ``T``), ``xs`` (2, nv) rho/rho_0 and its power, ``Vc`` (nv) volumes and ``lc`` (nl, 3)
-    input-dependent link values (q_ref or spool areas, open path) at the inputs ``us``."""
+    (-1: take ``T``), ``xs`` (2, nv) rho/rho_0 and its power, ``VB`` (2 KB + 2, nv) and
+    ``LB`` (2 KB + 2, 3 nl) the input-dependent values of a block of KB steps
+    (:func:`_input_block`; last row: at u_np1)."""
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
     nb = bnd_f.shape[0]
     nl = link_i.shape[0]
-    nu = u_n.shape[0]
     nvy = min(nv, n_y)
     h = H / n_sub if n_sub > 0 else 0.0
     # boundary states are constant; MODE_FLOWS takes every T as given
@@ -129,52 +177,20 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
         rho[nv + j] = -1.0
     for i in range(nv):
         rho[i] = -1.0
-        Vc[i] = vol_f[i, 0]  # rigid volumes; shapes below
+    mb = VB.shape[0] - 1  # row of the values at u_np1
+    k0 = 0
     for k in range(n_sub + 1):
         last = k == n_sub
+        if last:
+            _input_block(VB[mb:], LB[mb:], 0, 0, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y,
+                         link_i, link_f, tab_x, tab_y, tab_n)
+        elif k % KB == 0:
+            k0 = k
+            _input_block(VB, LB, k0, min(KB, n_sub - k0), n_sub, u_n, u_np1, vol_i, vol_f,
+                         sh_x, sh_y, link_i, link_f, tab_x, tab_y, tab_n)
         for st in range(1 if last else 4):
-            # stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1: stages 2 and 3 share them,
-            # and stage 4 shares them with stage 1 of the next step ((k + 1.0) and
-            # (k + 1) + 0.0 are the same double), so everything that depends on the inputs
-            # only is evaluated where they change: stages 2 and 4, the first and the end
-            if last or st == 1 or st == 3 or (k == 0 and st == 0):
-                if last:
-                    for j in range(nu):
-                        us[j] = u_np1[j]
-                else:
-                    s_u = (k + (0.0 if st == 0 else (1.0 if st == 3 else 0.5))) / n_sub
-                    for j in range(nu):
-                        us[j] = u_n[j] + s_u * (u_np1[j] - u_n[j])
-                if mode != MODE_FLOWS:
-                    for i in range(nv):
-                        if vol_i[i, 0] < 0:
-                            continue
-                        if vol_i[i, 0] == SHAPE_POLY:  # shape_value_row's sum, inline
-                            xv = us[vol_i[i, 1]]
-                            V = 0.0
-                            for n in range(vol_i[i, 2] - 1, -1, -1):
-                                V = V * xv + sh_y[i, n]
-                        else:
-                            V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2],
-                                                us[vol_i[i, 1]])
-                        Vc[i] = V
-                for l in range(nl):
-                    kind = link_i[l, 0]
-                    if kind == LEVELLING_VALVE:
-                        th = us[link_i[l, 4]]
-                        q_ref = 0.0  # in the dead zone (as lv_reference_flow_row says)
-                        if abs(th) > link_f[l, 0]:
-                            t = link_i[l, 5]
-                            q_ref = lv_reference_flow_row(th, tab_x, tab_y, t, tab_n[t],
-                                                          link_f[l, 0])
-                        lc[l, 0] = q_ref
-                    elif kind == MASS_SOURCE:
-                        lc[l, 0] = link_f[l, 0] * us[link_i[l, 4]]
-                    elif kind == PROP_VALVE:
-                        lc[l, 0], lc[l, 1] = spool_areas(us[link_i[l, 4]], link_f[l, 1],
-                                                         link_f[l, 2], link_f[l, 3])
-                    if link_i[l, 3] >= 0:  # three-port: the input picks the open path
-                        lc[l, 2] = 1.0 if us[link_i[l, 4]] > 0.0 else 0.0
+            # row of the stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1
+            m = mb if last else 2 * (k - k0) + (0 if st == 0 else (2 if st == 3 else 1))
             # stage masses (the link accumulators do not enter the right-hand side)
             if st == 0:
                 for i in range(nvy):
@@ -194,7 +210,7 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                         T[i] = vol_f[i, 4]
                         rho[i] = -1.0
                     else:
-                        r = yt[i] / Vc[i]
+                        r = yt[i] / VB[m, i]
                         rho[i] = r
                         xs[0, i] = r / vol_f[i, 2]
                 for i in range(nv):  # no calls here: a mispredicted fallback stalls less below
@@ -238,7 +254,7 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                     ql = dpv_mass_flow_c(P[a], P[b], link_f[l, 0], link_f[l, 1], link_f[l, 2],
                                          link_f[l, 3], link_f[l, D0])
                 elif kind == LEVELLING_VALVE:
-                    q_ref = lc[l, 0]
+                    q_ref = LB[m, 3 * l]
                     if q_ref != 0.0:
                         # lv_scaled_flow_c written out: the nozzle law (unit area) on the open
                         # path, T only of the upstream node, r^(1/k) from a table
@@ -284,14 +300,14 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                         link_f[l, D0 + 1], link_f[l, D0 + 2], link_f[l, D0 + 3],
                         link_f[l, D0 + 4], link_f[l, 2])
                 elif kind == MASS_SOURCE:
-                    ql = lc[l, 0]
+                    ql = LB[m, 3 * l]
                 elif kind == COMPRESSOR:
                     if P[b] < link_f[l, 0]:
                         t = link_i[l, 5]
                         ql = _compressor_flow(P[b], tab_x, tab_y, t, tab_n[t])
                 elif kind == PROP_VALVE:
-                    A_in = lc[l, 0]
-                    A_ex = lc[l, 1]
+                    A_in = LB[m, 3 * l]
+                    A_ex = LB[m, 3 * l + 1]
                     T_a = _node_T(P[a], T[a], rho[a], R_gas)
                     if A_in > 0.0:
                         ql += isentropic_nozzle_mass_flow_c(
@@ -311,7 +327,7 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                 if c >= 0:
                     # three-port: the input picks the open path; supply b -> a carries q,
                     # exhaust a -> c carries -q (each may reverse with the pressures)
-                    if lc[l, 2] > 0.0:
+                    if LB[m, 3 * l + 2] > 0.0:
                         src, dst, mag = b, a, ql
                         K[kr, nv + l] = ql
                         K[kr, nv + nl + l] = 0.0
@@ -346,11 +362,10 @@ def _run_kernel(yc, H, n_sub, u_n, u_np1, net, dy, q, P, T, mode):
     nl = link_i.shape[0]
     K = np.empty((5, n_y))
     yt = np.empty(n_y)
-    us = np.empty(u_n.shape[0])
     _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
-            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T,
-            np.empty(nv + bnd_f.shape[0]), np.empty((2, nv)), np.empty(nv), np.zeros((nl, 3)),
-            mode)
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T,
+            np.empty(nv + bnd_f.shape[0]), np.empty((2, nv)), np.empty((2 * KB + 2, nv)),
+            np.zeros((2 * KB + 2, 3 * nl)), mode)
 
 
 @njit(cache=True, error_model="numpy")
