@@ -8,9 +8,9 @@ cumulative signed mass through the supply path b -> a and through the exhaust pa
 supply path flowing backwards returns air to the supply, not to the atmosphere). The RK4 weights
 are the same for all components, so m(t) - m(0) equals the cumulative boundary supply minus
 exhaust to rounding. The inputs are given at t_n and t_{n+1} and interpolated linearly inside the
-macro step . All compiled code that reads the network arrays is one kernel
-(``_kernel``; the comment above it says why); :func:`rk4_advance`, :func:`network_rhs`,
-:func:`node_states` and :func:`link_flow` wrap it.
+macro step. All compiled code that reads the network arrays is one kernel (``_kernel``, with
+``_input_block`` for what depends on the inputs only; the comment above it says why);
+:func:`rk4_advance`, :func:`network_rhs`, :func:`node_states` and :func:`link_flow` wrap it.
 
 Network arrays (``net``, in this order)
 ---------------------------------------
@@ -83,12 +83,27 @@ D0 = 10  # first column of the derived per-link constants (band slope, nozzle co
 # the IR level (inline="always") re-creates the updates at every inlined call. Hence
 # :func:`_kernel` holds all code that reads the network arrays -- node states, link dispatch,
 # mass balance and the RK4 stages -- and calls only flow laws with scalar arguments and leaf
-# look-ups (shape_value_row, lv_reference_flow_row); its own updates happen once per macro
-# step. The public functions below are thin wrappers around it. error_model="numpy" (here and
-# in the laws) drops the ZeroDivisionError branches of every division, which also defeat the
-# pruning (a division by zero now gives inf/nan; nothing relied on the exception). Per-link
-# constants (band slopes, nozzle constants) are precomputed by the builder into link_f[:, D0:];
-# all of it evaluates the same expressions as before, so results are identical to the bit.
+# look-ups (shape_value_row, table_row); its own updates happen once per macro step, those
+# of :func:`_input_block` once per block of steps. The public functions below are thin
+# wrappers around it. error_model="numpy" (here and in the laws) drops the ZeroDivisionError
+# branches of every division, which also defeat the pruning (a division by zero now gives
+# inf/nan; nothing relied on the exception). Per-link constants (band slopes, nozzle
+# constants) are precomputed by the builder into link_f[:, D0:]; all of it evaluates the same
+# expressions as before, so results are identical to the bit.
+#
+# Where the time goes (2026-12, vehicle network, single-curve calls): the power
+# (rho/rho_0)^kappa of the 8 volumes at every stage was ~65 % of the run time as calls to
+# pow. It now comes from :mod:`~solver.pneumatics.power_table`, which returns pow's own bits
+# (a table + 5-term series, checked against the rounding; ~7 % of the calls still go to pow),
+# and the same for r^(1/k) of the levelling valves' nozzle law, written out below so that
+# only the upstream node's T is formed. What depends on the inputs only (spring volumes, LV
+# reference flows, open paths) changes at two of the four stage times of a step; it is
+# evaluated by :func:`_input_block` for blocks of KB steps, one loop per volume or link.
+# T = P/(rho R) of a volume is formed only where a law or the output needs it (_node_T), the
+# link accumulators get no stage states (nothing reads them), the densities are formed for
+# all volumes before the powers (independent divisions) and pow is called in a loop of its
+# own (a mispredicted fallback stalls less). Rough shares now: volume powers ~30 %, their
+# divisions ~8 %, LV nozzle law ~10 %, orifices/DPVs ~8 %, bookkeeping the rest.
 MODE_ADVANCE, MODE_STATES, MODE_FLOWS = 0, 1, 2
 KB = 32  # RK4 steps per block of precomputed input-dependent values
 
@@ -160,8 +175,8 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
     those, i.e. the RHS). MODE_STATES: only ``P``, ``T`` from the masses ``yc``, inputs
     ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``. Work arrays:
     ``K`` (5, n_y) the stage derivatives (row 4: at the end), ``rho`` (n_nodes) densities
-    (-1: take ``T``), ``xs`` (2, nv) rho/rho_0 and its power, ``VB`` (2 KB + 2, nv) and
-    ``LB`` (2 KB + 2, 3 nl) the input-dependent values of a block of KB steps
+    (-1: take ``T``), ``xs`` (2, nv) rho/rho_0 and its power, ``VB`` (2 kb + 2, nv) and
+    ``LB`` (2 kb + 2, 3 nl) the input-dependent values of a block of kb = min(KB, n_sub) steps
     (:func:`_input_block`; last row: at u_np1)."""
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
@@ -360,12 +375,13 @@ def _run_kernel(yc, H, n_sub, u_n, u_np1, net, dy, q, P, T, mode):
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
+    kb = min(KB, n_sub)  # rows of the input blocks: 2 kb + 1, and one at u_np1
     K = np.empty((5, n_y))
     yt = np.empty(n_y)
     _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
             tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T,
-            np.empty(nv + bnd_f.shape[0]), np.empty((2, nv)), np.empty((2 * KB + 2, nv)),
-            np.zeros((2 * KB + 2, 3 * nl)), mode)
+            np.empty(nv + bnd_f.shape[0]), np.empty((2, nv)), np.empty((2 * kb + 2, nv)),
+            np.empty((2 * kb + 2, 3 * nl)), mode)
 
 
 @njit(cache=True, error_model="numpy")
