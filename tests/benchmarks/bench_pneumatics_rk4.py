@@ -3,16 +3,21 @@
     .venv/bin/python tests/benchmarks/bench_pneumatics_rk4.py
 
 Prints, for the 4-spring vehicle network of solver/parameter_sets/narrow_gauge_emu_air.toml
-(8 volumes, 10 links, 28 states), the time per RK4 step through ``PneumaticNetwork.advance``
-with macro steps of 0.1 s and 0.5 s at h_a = 1e-3 s (the co-simulation's h_v_transition and
-h_v_max), once with the levelling valves open (supply on the right, exhaust on the left) and
-once with them in their dead zone, the extra cost of one open-LV evaluation, the fixed cost of
-one ``advance`` call, the time of one ``network_rhs`` call from Python, and the projected air
-time of the 180 000-step single-curve run and of a 2 million-step 20 km route. Best of
-several repeats (the machine is shared); figures only, nothing is asserted.
+(8 volumes, 10 links, 28 states), the time per RK4 step of ``rk4_advance`` itself (H = 0.1 s,
+n_sub = 100) and through ``PneumaticNetwork.advance`` with macro steps of 0.1 s and 0.5 s at
+h_a = 1e-3 s (the co-simulation's h_v_transition and h_v_max), once with the levelling valves
+open (supply on the right, exhaust on the left) and once with them in their dead zone, the
+extra cost of one open-LV evaluation, the fixed cost of one ``advance`` call, the time of one
+``network_rhs`` call from Python, and the projected air time of the 180 000-step single-curve
+run and of a 2 million-step 20 km route. Best of several repeats (the machine is shared);
+figures only, nothing is asserted.
 
 Measured on 2026-12-13 (2 shared cores, load ~2): before the kernel rework (commit 3f74bb9)
-7.06 us per RK4 step with the LVs open; after it see the output (about 1.1-1.3 us).
+7.06 us per RK4 step with the LVs open; after it about 1.1-1.3 us. On 2026-12-17 (load < 1,
+best of 40, the kernel of commit 3fee1bb and the new one in one process, interleaved):
+rk4_advance 2.14 -> 1.54 us per RK4 step with the LVs closed and 2.79 -> 1.87 us with them
+open, after the power tables (solver/pneumatics/power_table.py) and the input blocks of the
+kernel; the recorded calls of the single-curve run 1.9 -> 1.2 us per step.
 """
 
 from __future__ import annotations
@@ -21,12 +26,12 @@ import time
 
 import numpy as np
 
-from solver.pneumatics.network import load_network, network_rhs, parameter_file
+from solver.pneumatics.network import load_network, network_rhs, parameter_file, rk4_advance
 
 H_A = 1e-3
 
 
-def _best(f, repeat: int = 5) -> float:
+def _best(f, repeat: int = 15) -> float:
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
@@ -69,6 +74,12 @@ def main() -> None:
             step[label, H] = s
             print(f"advance, {label:10s}, H = {H:g} s: {1e6 * s:.3f} us per RK4 step "
                   f"({1e9 * s / 4:.0f} ns per RHS)")
+    for label, (u_n, u_np1) in (("LVs open", u_open), ("LVs closed", u_closed)):
+        def direct(u_n=u_n, u_np1=u_np1):
+            for _ in range(20):
+                rk4_advance(y0, 0.1, 100, u_n, u_np1, net.arrays)
+        s = _best(direct, 30) / 2000
+        print(f"rk4_advance, {label:10s}, H = 0.1 s, n_sub = 100: {1e6 * s:.3f} us per RK4 step")
     d_lv = (step["LVs open", 0.5] - step["LVs closed", 0.5]) / 16
     print(f"extra cost of one open-LV evaluation: {1e9 * d_lv:.1f} ns (4 LVs x 4 stages)")
     fixed = _best(lambda: [net.advance(y0, 0.0, H_A, *u_open, H_A) for _ in range(2000)]) / 2000
