@@ -8,9 +8,9 @@ cumulative signed mass through the supply path b -> a and through the exhaust pa
 supply path flowing backwards returns air to the supply, not to the atmosphere). The RK4 weights
 are the same for all components, so m(t) - m(0) equals the cumulative boundary supply minus
 exhaust to rounding. The inputs are given at t_n and t_{n+1} and interpolated linearly inside the
-macro step . All compiled code that reads the network arrays is one kernel
-(``_kernel``; the comment above it says why); :func:`rk4_advance`, :func:`network_rhs`,
-:func:`node_states` and :func:`link_flow` wrap it.
+macro step. All compiled code that reads the network arrays is one kernel (``_kernel``, with
+``_input_block`` for what depends on the inputs only; the comment above it says why);
+:func:`rk4_advance`, :func:`network_rhs`, :func:`node_states` and :func:`link_flow` wrap it.
 
 Network arrays (``net``, in this order)
 ---------------------------------------
@@ -21,7 +21,8 @@ vol_i   (nv, 4)     shape kind of V (-1: rigid), index of its input, shape point
 vol_f   (nv, 5)     V [m^3] (rigid), P_0 [Pa], rho_0 [kg/m^3], kappa [-], T_0 [K]
 sh_x/y  (nv, NS)    points of the volume shapes V(x)
 bnd_f   (nb, 2)     boundary P [Pa], T [K]
-link_i  (nl, 6)     kind code, nodes a, b, c (-1: two-port), input index, table index
+link_i  (nl, 7)     kind code, nodes a, b, c (-1: two-port), input index, table index,
+                    power table of 1/k (levelling valves)
 link_f  (nl, NF)    parameters (KIND_PARAMS order, SI), derived constants from D0
 tab_x/y (nt, NS)    tables of LVs (theta -> q_ref) and compressors (P_to -> q), tab_n points
 R_gas   float       gas constant [J/(kg K)]
@@ -51,10 +52,16 @@ import math
 import numpy as np
 from numba import njit
 
-from .air_spring import shape_value_row
+from .air_spring import SHAPE_POLY, shape_value_row
 from .diff_pressure_valve import dpv_mass_flow_c
-from .levelling_valve import lv_reference_flow_row, lv_scaled_flow_c
-from .orifice import isentropic_nozzle_mass_flow_c, iso6358_mass_flow, power_law_mass_flow_c
+from .levelling_valve import lv_reference_flow_row
+from .orifice import (
+    isentropic_nozzle_mass_flow_c,
+    iso6358_mass_flow,
+    nozzle_flow_tail,
+    nozzle_reduced_ratio,
+    power_law_mass_flow_c,
+)
 from .power_table import table_power_c, table_row
 from .proportional_valve import spool_areas
 
@@ -76,13 +83,29 @@ D0 = 10  # first column of the derived per-link constants (band slope, nozzle co
 # the IR level (inline="always") re-creates the updates at every inlined call. Hence
 # :func:`_kernel` holds all code that reads the network arrays -- node states, link dispatch,
 # mass balance and the RK4 stages -- and calls only flow laws with scalar arguments and leaf
-# look-ups (shape_value_row, lv_reference_flow_row); its own updates happen once per macro
-# step. The public functions below are thin wrappers around it. error_model="numpy" (here and
-# in the laws) drops the ZeroDivisionError branches of every division, which also defeat the
-# pruning (a division by zero now gives inf/nan; nothing relied on the exception). Per-link
-# constants (band slopes, nozzle constants) are precomputed by the builder into link_f[:, D0:];
-# all of it evaluates the same expressions as before, so results are identical to the bit.
+# look-ups (shape_value_row, table_row); its own updates happen once per macro step, those
+# of :func:`_input_block` once per block of steps. The public functions below are thin
+# wrappers around it. error_model="numpy" (here and in the laws) drops the ZeroDivisionError
+# branches of every division, which also defeat the pruning (a division by zero now gives
+# inf/nan; nothing relied on the exception). Per-link constants (band slopes, nozzle
+# constants) are precomputed by the builder into link_f[:, D0:]; all of it evaluates the same
+# expressions as before, so results are identical to the bit.
+#
+# Where the time goes (2026-12, vehicle network, single-curve calls): the power
+# (rho/rho_0)^kappa of the 8 volumes at every stage was ~65 % of the run time as calls to
+# pow. It now comes from :mod:`~solver.pneumatics.power_table`, which returns pow's own bits
+# (a table + 5-term series, checked against the rounding; ~7 % of the calls still go to pow),
+# and the same for r^(1/k) of the levelling valves' nozzle law, written out below so that
+# only the upstream node's T is formed. What depends on the inputs only (spring volumes, LV
+# reference flows, open paths) changes at two of the four stage times of a step; it is
+# evaluated by :func:`_input_block` for blocks of KB steps, one loop per volume or link.
+# T = P/(rho R) of a volume is formed only where a law or the output needs it (_node_T), the
+# link accumulators get no stage states (nothing reads them), the densities are formed for
+# all volumes before the powers (independent divisions) and pow is called in a loop of its
+# own (a mispredicted fallback stalls less). Rough shares now: volume powers ~30 %, their
+# divisions ~8 %, LV nozzle law ~10 %, orifices/DPVs ~8 %, bookkeeping the rest.
 MODE_ADVANCE, MODE_STATES, MODE_FLOWS = 0, 1, 2
+KB = 32  # RK4 steps per block of precomputed input-dependent values
 
 
 @njit(cache=True, error_model="numpy")
@@ -98,19 +121,68 @@ def _node_T(P_n, T_n, rho_n, R_gas):
 
 
 @njit(cache=True, error_model="numpy")
+def _input_block(VB, LB, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, link_i, link_f,
+                 tab_x, tab_y, tab_n):
+    """Everything that depends on the inputs only, at the stage times of RK4 steps k0 ..
+    k0 + kb - 1: row m of ``VB`` (volumes [m^3]) and ``LB`` (per link: q_ref [kg/s] or
+    spool areas [m^2], open path) at t_n + (k0 + m/2) h (the stage times (k + c) h, c = 0,
+    1/2, 1; computed as (k + c)/n_sub like the stages themselves); kb = 0: one row, at u_np1.
+    One loop per volume or link over the times, called once per block of steps."""
+    nm = 2 * kb + 1 if kb > 0 else 1
+    for i in range(vol_i.shape[0]):
+        for m in range(nm):
+            VB[m, i] = vol_f[i, 0]  # rigid
+        if vol_i[i, 0] < 0:
+            continue
+        j = vol_i[i, 1]
+        for m in range(nm):
+            xv = u_np1[j] if kb == 0 else (u_n[j] + (k0 + (m >> 1) + 0.5 * (m & 1)) / n_sub
+                                           * (u_np1[j] - u_n[j]))
+            if vol_i[i, 0] == SHAPE_POLY:  # shape_value_row's sum, inline
+                V = 0.0
+                for n in range(vol_i[i, 2] - 1, -1, -1):
+                    V = V * xv + sh_y[i, n]
+            else:
+                V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2], xv)
+            VB[m, i] = V
+    for l in range(link_i.shape[0]):
+        kind = link_i[l, 0]
+        j = link_i[l, 4]
+        if j < 0:
+            continue
+        for m in range(nm):
+            uj = u_np1[j] if kb == 0 else (u_n[j] + (k0 + (m >> 1) + 0.5 * (m & 1)) / n_sub
+                                           * (u_np1[j] - u_n[j]))
+            if kind == LEVELLING_VALVE:
+                q_ref = 0.0  # in the dead zone (as lv_reference_flow_row says)
+                if abs(uj) > link_f[l, 0]:
+                    t = link_i[l, 5]
+                    q_ref = lv_reference_flow_row(uj, tab_x, tab_y, t, tab_n[t], link_f[l, 0])
+                LB[m, 3 * l] = q_ref
+            elif kind == MASS_SOURCE:
+                LB[m, 3 * l] = link_f[l, 0] * uj
+            elif kind == PROP_VALVE:
+                LB[m, 3 * l], LB[m, 3 * l + 1] = spool_areas(uj, link_f[l, 1], link_f[l, 2],
+                                                             link_f[l, 3])
+            LB[m, 3 * l + 2] = 1.0 if uj > 0.0 else 0.0  # three-port: the open path
+
+
+@njit(cache=True, error_model="numpy")
 def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
-            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T, rho, Vc, lc, mode):
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T, rho, xs, VB, LB, mode):
     """MODE_ADVANCE: ``n_sub`` RK4 steps of H/n_sub [s] on ``yc`` in place (inputs linear from
     ``u_n`` to ``u_np1``), then ``dy``, ``q``, ``P``, ``T`` at (yc, u_np1) (n_sub = 0: only
     those, i.e. the RHS). MODE_STATES: only ``P``, ``T`` from the masses ``yc``, inputs
     ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``. Work arrays:
-    ``rho`` (n_nodes) densities (-1: take ``T``), ``Vc`` (nv) volumes and ``lc`` (nl, 3)
-    input-dependent link values (q_ref or spool areas, open path) at the inputs ``us``."""
+    ``K`` (5, n_y) the stage derivatives (row 4: at the end), ``rho`` (n_nodes) densities
+    (-1: take ``T``), ``xs`` (2, nv) rho/rho_0 and its power, ``VB`` (2 kb + 2, nv) and
+    ``LB`` (2 kb + 2, 3 nl) the input-dependent values of a block of kb = min(KB, n_sub) steps
+    (:func:`_input_block`; last row: at u_np1)."""
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
     nb = bnd_f.shape[0]
     nl = link_i.shape[0]
-    nu = u_n.shape[0]
+    nvy = min(nv, n_y)
     h = H / n_sub if n_sub > 0 else 0.0
     # boundary states are constant; MODE_FLOWS takes every T as given
     for j in range(nb):
@@ -120,53 +192,32 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
         rho[nv + j] = -1.0
     for i in range(nv):
         rho[i] = -1.0
-    key = math.nan  # stage time fraction of the inputs in us, Vc, lc (-1: u_np1)
+    mb = VB.shape[0] - 1  # row of the values at u_np1
+    k0 = 0
     for k in range(n_sub + 1):
         last = k == n_sub
+        if last:
+            _input_block(VB[mb:], LB[mb:], 0, 0, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y,
+                         link_i, link_f, tab_x, tab_y, tab_n)
+        elif k % KB == 0:
+            k0 = k
+            _input_block(VB, LB, k0, min(KB, n_sub - k0), n_sub, u_n, u_np1, vol_i, vol_f,
+                         sh_x, sh_y, link_i, link_f, tab_x, tab_y, tab_n)
         for st in range(1 if last else 4):
-            # stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1: stages 2 and 3 share them,
-            # and stage 4 shares them with stage 1 of the next step, so everything that
-            # depends on the inputs only is evaluated when they change
-            s_u = -1.0 if last else (
-                (k + (0.0 if st == 0 else (1.0 if st == 3 else 0.5))) / n_sub)
-            if s_u != key:
-                key = s_u
-                if last:
-                    for j in range(nu):
-                        us[j] = u_np1[j]
-                else:
-                    for j in range(nu):
-                        us[j] = u_n[j] + s_u * (u_np1[j] - u_n[j])
-                if mode != MODE_FLOWS:
-                    for i in range(nv):
-                        V = vol_f[i, 0]
-                        if vol_i[i, 0] >= 0:
-                            V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2],
-                                                us[vol_i[i, 1]])
-                        Vc[i] = V
-                for l in range(nl):
-                    kind = link_i[l, 0]
-                    if kind == LEVELLING_VALVE:
-                        t = link_i[l, 5]
-                        lc[l, 0] = lv_reference_flow_row(us[link_i[l, 4]], tab_x, tab_y, t,
-                                                         tab_n[t], link_f[l, 0])
-                    elif kind == MASS_SOURCE:
-                        lc[l, 0] = link_f[l, 0] * us[link_i[l, 4]]
-                    elif kind == PROP_VALVE:
-                        lc[l, 0], lc[l, 1] = spool_areas(us[link_i[l, 4]], link_f[l, 1],
-                                                         link_f[l, 2], link_f[l, 3])
-                    if link_i[l, 3] >= 0:  # three-port: the input picks the open path
-                        lc[l, 2] = 1.0 if us[link_i[l, 4]] > 0.0 else 0.0
+            # row of the stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1
+            m = mb if last else 2 * (k - k0) + (0 if st == 0 else (2 if st == 3 else 1))
+            # stage masses (the link accumulators do not enter the right-hand side)
             if st == 0:
-                for i in range(n_y):
+                for i in range(nvy):
                     yt[i] = yc[i]
             elif st == 3:
-                for i in range(n_y):
+                for i in range(nvy):
                     yt[i] = yc[i] + h * K[2, i]
             else:
-                for i in range(n_y):
+                for i in range(nvy):
                     yt[i] = yc[i] + 0.5 * h * K[st - 1, i]
-            # node states: polytropic volumes (paper eq. 5); T only where needed (_node_T)
+            # node states: polytropic volumes (paper eq. 5); T only where needed (_node_T).
+            # First all densities (independent divisions), then the powers.
             if mode != MODE_FLOWS:
                 for i in range(nv):
                     if yt[i] <= 0.0:
@@ -174,30 +225,37 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                         T[i] = vol_f[i, 4]
                         rho[i] = -1.0
                     else:
-                        r = yt[i] / Vc[i]
-                        x = r / vol_f[i, 2]
-                        # x ** kappa: from the table where it gives the same bits
-                        px = -1.0
+                        r = yt[i] / VB[m, i]
+                        rho[i] = r
+                        xs[0, i] = r / vol_f[i, 2]
+                for i in range(nv):  # no calls here: a mispredicted fallback stalls less below
+                    if rho[i] >= 0.0:
+                        x = xs[0, i]
                         t = vol_i[i, 3]
                         row = table_row(x) if t >= 0 else -1
+                        px = -1.0  # x ** kappa from the table where it gives the same bits
                         if row >= 0:
                             px = table_power_c(x, pw_r[t, row, 0], pw_r[t, row, 1],
                                                pw_r[t, row, 2], pw_r[t, row, 3],
                                                pw_r[t, row, 4], pw_r[t, row, 5],
-                                               pw_r[t, row, 6], pw_c[t, 0], pw_c[t, 1],
-                                               pw_c[t, 2], pw_c[t, 3], pw_c[t, 4])
+                                               pw_r[t, row, 6], pw_r[t, row, 7], pw_c[t, 0],
+                                               pw_c[t, 1], pw_c[t, 2], pw_c[t, 3], pw_c[t, 4])
+                        xs[1, i] = px
+                for i in range(nv):
+                    if rho[i] >= 0.0:
+                        px = xs[1, i]
                         if px < 0.0:
-                            px = x ** vol_f[i, 3]
+                            px = xs[0, i] ** vol_f[i, 3]
                         P[i] = vol_f[i, 1] * px
-                        rho[i] = r
                         if last:
-                            T[i] = P[i] / (r * R_gas)
+                            T[i] = P[i] / (rho[i] * R_gas)
             if mode == MODE_STATES:
                 return
-            # link flows and mass balance (MODE_FLOWS: flows only, dy untouched)
+            # link flows and mass balance into K[kr] (MODE_FLOWS: flows only)
+            kr = 4 if last else st
             if mode != MODE_FLOWS:
                 for i in range(nv):
-                    dy[i] = 0.0
+                    K[kr, i] = 0.0
             for l in range(nl):
                 kind = link_i[l, 0]
                 a = link_i[l, 1]
@@ -211,14 +269,40 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                     ql = dpv_mass_flow_c(P[a], P[b], link_f[l, 0], link_f[l, 1], link_f[l, 2],
                                          link_f[l, 3], link_f[l, D0])
                 elif kind == LEVELLING_VALVE:
-                    q_ref = lc[l, 0]
+                    q_ref = LB[m, 3 * l]
                     if q_ref != 0.0:
-                        ql = lv_scaled_flow_c(q_ref, P[a], _node_T(P[a], T[a], rho[a], R_gas),
-                                              P[b], _node_T(P[b], T[b], rho[b], R_gas),
-                                              P[c], _node_T(P[c], T[c], rho[c], R_gas),
-                                              link_f[l, 8], link_f[l, 9], link_f[l, D0],
-                                              link_f[l, D0 + 1], link_f[l, D0 + 2],
-                                              link_f[l, D0 + 3], link_f[l, D0 + 4], link_f[l, 7])
+                        # lv_scaled_flow_c written out: the nozzle law (unit area) on the open
+                        # path, T only of the upstream node, r^(1/k) from a table
+                        n_1, n_2, ref = (b, a, link_f[l, 8]) if q_ref > 0.0 else (
+                            a, c, link_f[l, 9])
+                        if P[n_1] >= P[n_2]:
+                            n_u, n_d, cfa = n_1, n_2, 1.0
+                        else:
+                            n_u, n_d, cfa = n_2, n_1, -1.0
+                        noz = 0.0
+                        if cfa < 0.0 or P[n_u] > 0.0:
+                            rr, sc = nozzle_reduced_ratio(P[n_d] / P[n_u], link_f[l, 7])
+                            if rr >= 1.0:
+                                psi = 0.0
+                            elif rr <= link_f[l, D0 + 4]:
+                                psi = sc * link_f[l, D0 + 2]
+                            else:
+                                r_1k = -1.0
+                                t = link_i[l, 6]
+                                row = table_row(rr) if t >= 0 else -1
+                                if row >= 0:
+                                    r_1k = table_power_c(
+                                        rr, pw_r[t, row, 0], pw_r[t, row, 1], pw_r[t, row, 2],
+                                        pw_r[t, row, 3], pw_r[t, row, 4], pw_r[t, row, 5],
+                                        pw_r[t, row, 6], pw_r[t, row, 7], pw_c[t, 0],
+                                        pw_c[t, 1], pw_c[t, 2], pw_c[t, 3], pw_c[t, 4])
+                                if r_1k < 0.0:
+                                    r_1k = rr ** link_f[l, D0] if rr > 0.0 else 0.0
+                                psi = nozzle_flow_tail(rr, r_1k, sc, link_f[l, D0 + 1],
+                                                       link_f[l, D0 + 2], link_f[l, D0 + 3])
+                            noz = cfa * P[n_u] / math.sqrt(
+                                _node_T(P[n_u], T[n_u], rho[n_u], R_gas)) * psi
+                        ql = q_ref * noz / ref
                 elif kind == ISO6358:
                     ql = iso6358_mass_flow(P[a], P[b], _node_T(P[a], T[a], rho[a], R_gas),
                                            _node_T(P[b], T[b], rho[b], R_gas), link_f[l, 0],
@@ -231,14 +315,14 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                         link_f[l, D0 + 1], link_f[l, D0 + 2], link_f[l, D0 + 3],
                         link_f[l, D0 + 4], link_f[l, 2])
                 elif kind == MASS_SOURCE:
-                    ql = lc[l, 0]
+                    ql = LB[m, 3 * l]
                 elif kind == COMPRESSOR:
                     if P[b] < link_f[l, 0]:
                         t = link_i[l, 5]
                         ql = _compressor_flow(P[b], tab_x, tab_y, t, tab_n[t])
                 elif kind == PROP_VALVE:
-                    A_in = lc[l, 0]
-                    A_ex = lc[l, 1]
+                    A_in = LB[m, 3 * l]
+                    A_ex = LB[m, 3 * l + 1]
                     T_a = _node_T(P[a], T[a], rho[a], R_gas)
                     if A_in > 0.0:
                         ql += isentropic_nozzle_mass_flow_c(
@@ -258,26 +342,27 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                 if c >= 0:
                     # three-port: the input picks the open path; supply b -> a carries q,
                     # exhaust a -> c carries -q (each may reverse with the pressures)
-                    if lc[l, 2] > 0.0:
+                    if LB[m, 3 * l + 2] > 0.0:
                         src, dst, mag = b, a, ql
-                        dy[nv + l] = ql
-                        dy[nv + nl + l] = 0.0
+                        K[kr, nv + l] = ql
+                        K[kr, nv + nl + l] = 0.0
                     else:
                         src, dst, mag = a, c, -ql
-                        dy[nv + l] = 0.0
-                        dy[nv + nl + l] = -ql
+                        K[kr, nv + l] = 0.0
+                        K[kr, nv + nl + l] = -ql
                 else:
                     src, dst, mag = a, b, ql  # signed: q > 0 from a to b
-                    dy[nv + l] = ql if ql > 0.0 else 0.0
-                    dy[nv + nl + l] = -ql if ql < 0.0 else 0.0
+                    K[kr, nv + l] = ql if ql > 0.0 else 0.0
+                    K[kr, nv + nl + l] = -ql if ql < 0.0 else 0.0
                 if src < nv:
-                    dy[src] -= mag
+                    K[kr, src] -= mag
                 if dst < nv:
-                    dy[dst] += mag
+                    K[kr, dst] += mag
             if mode == MODE_FLOWS:
                 return
-            for i in range(n_y):
-                K[st, i] = dy[i]
+            if last:
+                for i in range(n_y):
+                    dy[i] = K[4, i]
         if not last:
             for i in range(n_y):
                 yc[i] = yc[i] + h / 6.0 * (K[0, i] + 2.0 * K[1, i] + 2.0 * K[2, i] + K[3, i])
@@ -290,12 +375,13 @@ def _run_kernel(yc, H, n_sub, u_n, u_np1, net, dy, q, P, T, mode):
     n_y = yc.shape[0]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
-    K = np.empty((4, n_y))
+    kb = min(KB, n_sub)  # rows of the input blocks: 2 kb + 1, and one at u_np1
+    K = np.empty((5, n_y))
     yt = np.empty(n_y)
-    us = np.empty(u_n.shape[0])
     _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
-            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, us, q, P, T,
-            np.empty(nv + bnd_f.shape[0]), np.empty(nv), np.zeros((nl, 3)), mode)
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T,
+            np.empty(nv + bnd_f.shape[0]), np.empty((2, nv)), np.empty((2 * kb + 2, nv)),
+            np.empty((2 * kb + 2, 3 * nl)), mode)
 
 
 @njit(cache=True, error_model="numpy")
