@@ -4,6 +4,7 @@ May import numpy, scipy, numba; never railviz, viser, rerun, pyarrow or matplotl
 
 from __future__ import annotations
 
+from . import kernel_cache  # noqa: F401 (first: names the kernel cache folder)
 from .errors import (
     ConvergenceError,
     CouplingError,

@@ -4,7 +4,7 @@ modified Newton and the exchange's redos, in a single call (the fast path of
 
 The kernel computes exactly what the Python path does (same operations in the same order, so
 the results are bit-identical) as long as every vehicle solve converges in the modified Newton
-(:func:`solver.vehicle.quasistatic.newton_kernel`, with its retry from the predictor on a fresh
+(:func:`solver.vehicle.modified_newton.newton_kernel`, with its retry from the predictor on a fresh
 Jacobian). Anything else (the full Newton with Levenberg-Marquardt fallback, the closed-spring
 retry of the controlled exchange, step halving, error messages) stays in Python: the kernel
 reports ``FALLBACK`` and the caller restores the Jacobian it was given and runs the Python
@@ -34,7 +34,8 @@ from numba import njit
 
 from .coupling import _flow_change_kernel, _inputs_kernel, _linearised_kernel
 from .pneumatics.network_kernel import rk4_advance
-from .vehicle.quasistatic import NDIAG, NQ, newton_kernel, residual_kernel
+from .vehicle.modified_newton import newton_kernel
+from .vehicle.quasistatic import NDIAG, NQ, residual_kernel
 
 __all__ = ["CONVERGED", "FALLBACK", "exchange_kernel"]
 

@@ -29,6 +29,7 @@ from ..numerics.newton import NewtonResult
 from ..variables import CHANNELS
 from .frames import BodyFrames, track_frames
 from .kinematics import body_poses, suspension_kinematics
+from .modified_newton import newton_kernel
 from .quasistatic import (
     D_NP,
     D_Q,
@@ -39,7 +40,6 @@ from .quasistatic import (
     NDIAG,
     NQ,
     UNKNOWNS,
-    newton_kernel,
 )
 from .steady import _FD_STEP, _MAX_STEP, _TOL_X, ACCEPT_F, QuasiStaticModel, steady_curving
 
@@ -139,7 +139,7 @@ class QuasiStaticStepper:
              ) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
         """Solve the next state over h_v [s] in ``frames``; returns (q, diag, Newton result).
 
-        The compiled modified Newton (:func:`quasistatic.newton_kernel`) runs first; if it
+        The compiled modified Newton (:func:`modified_newton.newton_kernel`) runs first; if it
         fails, the full Newton with Levenberg-Marquardt fallback (compiled twin of the Python
         one, fresh Jacobians) retries from the same start and gives up after :data:`_STALL`
         iterations without progress; then a ConvergenceError names the worst equation.

@@ -1,0 +1,37 @@
+"""Compiled kernels are cached per version of the solver's source: an edit anywhere in the
+package (say a kernel that others call) gives a new cache folder, so no stale machine code
+is loaded; the same source finds its folder again."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import solver
+
+CODE = "import os, solver; print(os.environ['NUMBA_CACHE_DIR'])"
+
+
+def _cache_folder(pkg_parent: Path, home: Path) -> Path:
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env.update(HOME=str(home), PYTHONPATH=str(pkg_parent))
+    out = subprocess.run([sys.executable, "-c", CODE], env=env, capture_output=True, text=True,
+                         check=True, cwd=pkg_parent)
+    return Path(out.stdout.strip())
+
+
+def test_kernel_cache_folder_follows_the_source(tmp_path):
+    src = tmp_path / "src"
+    shutil.copytree(Path(solver.__file__).parent, src / "solver",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.nb[ic]"))
+    home = tmp_path / "home"
+    first = _cache_folder(src, home)
+    assert first.is_dir() and first.parent == home / ".cache" / "railviz" / "numba"
+    assert _cache_folder(src, home) == first
+    kernel = src / "solver" / "vehicle" / "quasistatic.py"
+    kernel.write_text(kernel.read_text() + "\n# edited\n")
+    second = _cache_folder(src, home)
+    assert second != first and second.is_dir() and first.is_dir()
