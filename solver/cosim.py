@@ -363,10 +363,9 @@ def _compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y
                        ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """:func:`exchange_step` of a track step in one compiled call (:mod:`solver.exchange`):
     (q, diag, y at t_n, inputs of q), or None when the step needs the Python path (full Newton,
-    closed-spring retry, halving; the stepper's Jacobian is then restored) or the adaptive air
-    integrator is chosen."""
+    closed-spring retry, halving; the stepper's Jacobian is then restored)."""
     st, cp = run.sc.solver, run.cp
-    if st.air_method != "rk4" or stepper._J is None:
+    if stepper._J is None:
         return None
     controlled = st.exchange == "controlled"
     saved = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(), stepper._state.copy())
@@ -375,9 +374,10 @@ def _compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y
     vent_j = cp.vent[0] - 1 if cp.vent is not None and t_n >= cp.vent[1] - 1e-12 else -1
     q_out, qd_out = np.empty(NQ), np.empty(NQ)
     diag, y_out, u_out = np.empty(NDIAG), np.empty_like(y), np.empty_like(u)
-    info = np.zeros(4)
+    info = np.zeros(5)
     try:
-        exchange_kernel(y, H, n_sub, u, u_star, stepper.q, stepper.qd, h_v, run.alpha,
+        exchange_kernel(y, H, n_sub, st.air_method == "rodas3", st.air_rtol, ATOL, run.h_air,
+                        u, u_star, stepper.q, stepper.qd, h_v, run.alpha,
                         fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V), *run.vehicle_args,
                         stepper._J, stepper._LU, stepper._piv, stepper._state, stepper.tol_f,
                         *run.newton_args, stepper.damping == "natural",
@@ -393,7 +393,7 @@ def _compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y
     run.newton_its += int(info[1])
     run.redos += int(info[2])
     run.max_defect = max(run.max_defect, float(info[3]))
-    run.h_air = 0.0
+    run.h_air = float(info[4])
     return q_out, diag, y_out, u_out
 
 

@@ -1,4 +1,4 @@
-"""One co-simulation macro step in compiled code: air RK4, linearised spring forces, vehicle
+"""One co-simulation macro step in compiled code: air (RK4 or adaptive), linearised spring forces, vehicle
 modified Newton and the exchange's redos, in a single call (the fast path of
 :func:`solver.cosim.exchange_step`).
 
@@ -18,6 +18,7 @@ symbol     meaning                                                         unit
 y          air state at the step start (masses, link accumulators)         kg
 H          air time span of the step, t_{n+1} - t_n                        s
 n_sub      RK4 sub-steps over H                                            -
+h0         first step of the adaptive air integrator (its last one before)  s
 u, u*      network inputs at the step start and of the extrapolated q*     m, rad
 q_0, qd_0  vehicle state and rate at the step start                        m, rad, /s
 h_v        vehicle step                                                    s
@@ -34,8 +35,9 @@ from numba import njit
 
 from .coupling import _flow_change_kernel, _inputs_kernel, _linearised_kernel
 from .pneumatics.network_kernel import rk4_advance
+from .pneumatics.network_stiff import stiff_advance
 from .vehicle.modified_newton import newton_kernel
-from .vehicle.quasistatic import NDIAG, NQ, residual_kernel
+from .vehicle.quasistatic import NQ, residual_kernel
 
 __all__ = ["CONVERGED", "FALLBACK", "exchange_kernel"]
 
@@ -46,9 +48,10 @@ FALLBACK = 1  # info[0]: a vehicle solve needs the Python path (full Newton, ret
 @njit(cache=True)
 def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
                   ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f, tol_x,
-                  max_step, natural, q_new, qd, diag, info5):
-    """:meth:`QuasiStaticStepper.step` without its full-Newton fallback: q_new, qd, diag of
-    the solved step; returns False where the Python stepper would call the full Newton."""
+                  max_step, natural, q_new, qd, info5):
+    """:meth:`QuasiStaticStepper.step` without its full-Newton fallback and its diagnostics:
+    q_new, qd of the solved step; returns False where the Python stepper would call the full
+    Newton."""
     q_pred = q0 + h_v * qd0
     qdn = alpha * qd0
     ih = 0.5 * (1.0 + alpha) / h_v
@@ -70,14 +73,22 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
         return False
     qd[:] = (1.0 + alpha) * (q_new - q0) / h_v - alpha * qd0
     qd[19::5] = 0.0
-    R = np.empty(NQ)
-    residual_kernel(q_new, q_new, 1.0 * (-qd), 1.0, O, A, kappa, phi_t, V, body, el_i, el_f,
-                    arb, F, k, ctab, r0, creep_law, mu, G, 0.0, 0.0, R, diag)
     return True
 
 
 @njit(cache=True)
-def exchange_kernel(y, H, n_sub, u, u_star, q0, qd0, h_v, alpha,
+def _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0):
+    """Air state at the step end: RK4 in n_sub steps, or (stiff) the adaptive Rosenbrock
+    integrator from first step h0 [s]; and the integrator's last step [s] (0 for RK4)."""
+    if stiff:
+        y_n, _, _, h_last = stiff_advance(y, H, u, u_star, net, rtol, atol, h0)
+        return y_n, h_last
+    y_n, _ = rk4_advance(y, H, n_sub, u, u_star, net)
+    return y_n, 0.0
+
+
+@njit(cache=True)
+def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v, alpha,
                     O, A, kappa, phi_t, V, body, el_i, el_f, arb, ctab, r0, creep_law, mu, G,
                     fd_step, J, LU, piv, state, tol_f, tol_x, max_step, natural,
                     net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa_sp,
@@ -89,7 +100,8 @@ def exchange_kernel(y, H, n_sub, u, u_star, q0, qd0, h_v, alpha,
 
     Writes q_out, qd_out (the stepper's new state), diag_out, y_out (air state at t_{n+1}),
     u_out (inputs of the solved q) and info = [status, Newton iterations, redos, last coupling
-    defect [kg/s]]; status FALLBACK leaves the outputs undefined and J, LU, piv, state
+    defect [kg/s], last step of the adaptive air integrator in the first pass [s]] (stiff:
+    that integrator, RK4 otherwise); status FALLBACK leaves the outputs undefined and J, LU, piv, state
     changed (the caller restores them)."""
     n_in = u.shape[0]
     F = np.empty(4)
@@ -97,7 +109,6 @@ def exchange_kernel(y, H, n_sub, u, u_star, q0, qd0, h_v, alpha,
     info5 = np.zeros(5)
     qd_try = np.empty(NQ)
     q_it = np.empty(NQ)
-    diag_it = np.empty(NDIAG)
     u_new = np.empty(n_in)
     info[0] = FALLBACK
     info[1] = 0.0
@@ -105,12 +116,12 @@ def exchange_kernel(y, H, n_sub, u, u_star, q0, qd0, h_v, alpha,
     info[3] = 0.0
     its = 0
 
-    y_star, _ = rk4_advance(y, H, n_sub, u, u_star, net)
+    y_star, h_air = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0)
     _linearised_kernel(y_star, u_star, net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y,
                        a_x, a_y, kappa_sp, V_add, F, k)
     if not _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f,
                          arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f,
-                         tol_x, max_step, natural, q_out, qd_out, diag_out, info5):
+                         tol_x, max_step, natural, q_out, qd_out, info5):
         return
     its += int(info5[1])
     _inputs_kernel(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
@@ -138,7 +149,7 @@ def exchange_kernel(y, H, n_sub, u, u_star, q0, qd0, h_v, alpha,
                     omega = 1.0
             r_old = r
         u_star = u_star + (omega if controlled else 1.0) * r
-        y_star, _ = rk4_advance(y, H, n_sub, u, u_star, net)
+        y_star, _ = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0)
         _linearised_kernel(y_star, u_star, net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y,
                            a_x, a_y, kappa_sp, V_add, F, k)
         # a redo starts Newton from the previous iterate: with backward differences the old
@@ -146,19 +157,23 @@ def exchange_kernel(y, H, n_sub, u, u_star, q0, qd0, h_v, alpha,
         qd_start = (q_out - q0) / h_v if alpha == 0.0 else qd0
         if not _vehicle_step(q0, qd_start, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i,
                              el_f, arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state,
-                             tol_f, tol_x, max_step, natural, q_it, qd_try, diag_it, info5):
+                             tol_f, tol_x, max_step, natural, q_it, qd_try, info5):
             return
         its += int(info5[1])
         change = np.max(np.abs(q_it - q_out))
         q_out[:] = q_it
         qd_out[:] = qd_try
-        diag_out[:] = diag_it
         _inputs_kernel(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j,
                        theta_vent, u_new)
         n += 1
+    # the stepper's diagnostics of the last solve (q_dot = qd_out, its forces F, k)
+    R = np.empty(NQ)
+    residual_kernel(q_out, q_out, 1.0 * (-qd_out), 1.0, O, A, kappa, phi_t, V, body, el_i,
+                    el_f, arb, F, k, ctab, r0, creep_law, mu, G, 0.0, 0.0, R, diag_out)
     y_out[:] = y_star
     u_out[:] = u_new
     info[0] = CONVERGED
     info[1] = its
     info[2] = n
     info[3] = defect
+    info[4] = h_air

@@ -84,6 +84,7 @@ def test_mass_balance_rows_equal_the_per_row_balance():
     {"solver.exchange": "explicit"},
     {"solver.exchange": "explicit", "solver.coupling_iterations": 2},
     {"solver.rates": "paper"},
+    {"solver.air_method": "rodas3"},
     {"lv.dead_zone_deg": 2.0, "air.fault.vent_spring": 2, "air.fault.t_start": 3.0},
 ])
 def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, settings):

@@ -13,20 +13,17 @@ from __future__ import annotations
 
 import math
 import os
-import shutil
-import tempfile
 import threading
 import time
 from pathlib import Path
 
 import pytest
-from conftest import CHROMIUM, CHROMIUM_ARGS, need_browser
+from conftest import app_page, need_browser
+from conftest import field as _field
 from conftest import wait_until as _wait
 from fake_solver import FakeSolver
 
 from railviz.app import RailvizApp
-
-ARGS = [*CHROMIUM_ARGS, "--disable-gpu"]
 
 pytestmark = pytest.mark.browser
 
@@ -39,42 +36,20 @@ def _need_browser() -> None:
 def env(tmp_path_factory):
     """(app, fake, page): one app, one browser, one page for the module."""
     _need_browser()
-    from playwright.sync_api import sync_playwright
-
     before = set(threading.enumerate())
     fake = FakeSolver(run_time=0.4, blocks=16)
     app = RailvizApp(fake, port=0, light=True, export_dir=tmp_path_factory.mktemp("exports"),
                      debounce=0.25, commit_delay=0.6)
-    profile = tempfile.mkdtemp(prefix="railviz-chromium-")
-    pw = sync_playwright().start()
-    ctx = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True,
-                                                args=ARGS, viewport={"width": 1280, "height": 900},
-                                                accept_downloads=True)
-    page = ctx.new_page()
-    page_errors: list[str] = []
-    page.on("pageerror", lambda e: page_errors.append(str(e)))
-    page.goto(app.url)
-    _field(page, "Curve radius [m]").wait_for(timeout=30000)
-    tab = app.wait_for_tab(30.0)  # the page's own session: app.controls, app.worker ... are its
-    assert tab.worker.wait_idle(15)
-    _wait(lambda: "max Y/Q" in page.locator("body").inner_text(), 15, "the first run on the page")
     try:
-        yield app, fake, page
+        with app_page(app, downloads=True, timeout=15.0) as (page, tab, page_errors):
+            yield app, fake, page
     finally:
-        ctx.close()
-        pw.stop()
-        shutil.rmtree(profile, ignore_errors=True)
         app.stop()
         time.sleep(0.2)
     left = [t.name for t in set(threading.enumerate()) - before if t.is_alive()]
     assert left == [], f"threads left behind: {left}"
     assert app.errors == [] and tab.worker.errors == []
     assert page_errors == []
-
-
-def _field(page, label: str):
-    """A text field by its label (viser's text inputs are not tied to their label element)."""
-    return _slider_row(page, label).locator("input").first
 
 
 def _type(locator, text: str, handle, expected: float | str) -> None:
@@ -167,6 +142,9 @@ def test_ui_browser_bad_values_are_refused_visibly(env):
         assert "DESIGN" not in note.inner_text() and "<web app>" not in note.inner_text()
         assert "Not run" in page.locator("body").inner_text()
 
+    # the last run's figures are on the page before the refusals are judged against them
+    _wait(lambda: app.solution is not None and _key_figures_text(page) != "",
+          what="key figures of the last run in the page")
     good, figures, n_calls = app.solution, _key_figures_text(page), len(fake.calls)
     radius.fill("-100")
     radius.press("Enter")

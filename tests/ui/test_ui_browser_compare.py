@@ -7,13 +7,11 @@ both runs. Screenshots of the main views are kept in ``tests/ui/screenshots/`` (
 
 from __future__ import annotations
 
-import shutil
-import tempfile
 import time
 from pathlib import Path
 
 import pytest
-from conftest import CHROMIUM, CHROMIUM_ARGS, need_browser
+from conftest import app_page
 from fake_solver import FakeSolver
 
 from railviz.app import RailvizApp
@@ -38,38 +36,14 @@ def _wait(cond, timeout: float = 15.0, what: str = "condition") -> None:
 
 @pytest.fixture(scope="module")
 def env(tmp_path_factory):
-    need_browser("browser tests")
-    from playwright.sync_api import sync_playwright
-
     app = RailvizApp(FakeSolver(run_time=0.3, blocks=8), port=0, light=True,
                      export_dir=tmp_path_factory.mktemp("exports"), debounce=0.2)
-    profile = tempfile.mkdtemp(prefix="railviz-chromium-")
-    pw = sync_playwright().start()
-    ctx = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True,
-                                                args=[*CHROMIUM_ARGS, "--disable-gpu"],
-                                                viewport={"width": 1400, "height": 900})
-    page = ctx.new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(app.url)
-    _field(page, "Curve radius [m]").wait_for(timeout=30000)
-    tab = app.wait_for_tab(30.0)  # this tab's session: app.workspace, app.worker ... are its own
-    assert app.worker.wait_idle(20)
-    _wait(lambda: "max Y/Q" in page.locator("body").inner_text(), 20, "the first run")
     try:
-        yield app, page
+        with app_page(app, width=1400) as (page, tab, errors):
+            yield app, page
     finally:
-        ctx.close()
-        pw.stop()
-        shutil.rmtree(profile, ignore_errors=True)
         app.stop()
     assert errors == [] and app.errors == [] and tab.worker.errors == []
-
-
-def _field(page, label: str):
-    """A text field by its label (viser's text inputs are not tied to their label element)."""
-    row = page.locator("div.mantine-Flex-root").filter(has=page.locator("label", has_text=label)).last
-    return row.locator("input").first
 
 
 def _shot(page, name: str) -> Path:

@@ -9,15 +9,14 @@ and one page for the module. Screenshots go to ``tests/ui/screenshots/`` (gitign
 from __future__ import annotations
 
 import math
-import shutil
-import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
-from conftest import CHROMIUM, CHROMIUM_ARGS, need_browser
+from conftest import app_page
+from conftest import field as _field
 from conftest import wait_until as _wait
 from fake_solver import FakeSolver
 
@@ -28,7 +27,6 @@ from solver.limits import lift_words
 
 pytestmark = pytest.mark.browser
 SHOTS = Path(__file__).resolve().parent / "screenshots"
-ARGS = [*CHROMIUM_ARGS, "--disable-gpu"]
 CHARTS = """() => Object.values(window.__viserTestpoints?.uplots ?? {}).map(t => ({
     title: t.chart.root.querySelector('.u-title')?.textContent ?? '',
     x: [t.chart.scales.x.min, t.chart.scales.x.max], y: [t.chart.scales.y.min, t.chart.scales.y.max],
@@ -61,42 +59,20 @@ class StoppingFake(FakeSolver):
 
 @pytest.fixture(scope="module")
 def env(tmp_path_factory):
-    need_browser("browser tests")
-    from playwright.sync_api import sync_playwright
-
     fake = StoppingFake(run_time=0.4, blocks=8)
     app = RailvizApp(fake, port=0, light=True, export_dir=tmp_path_factory.mktemp("exports"),
                      debounce=0.25, commit_delay=0.6)
-    profile = tempfile.mkdtemp(prefix="railviz-chromium-")
-    pw = sync_playwright().start()
-    ctx = pw.chromium.launch_persistent_context(profile, executable_path=CHROMIUM, headless=True,
-                                                args=ARGS, viewport={"width": 1400, "height": 1000})
-    page = ctx.new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda e: errors.append(str(e)))
-    page.goto(app.url)
-    _field(page, "Curve radius [m]").wait_for(timeout=30000)
-    tab = app.wait_for_tab(30.0)
-    assert tab.worker.wait_idle(20)
-    _wait(lambda: "max Y/Q" in page.locator("body").inner_text(), 20, "the first run")
     SHOTS.mkdir(exist_ok=True)
     try:
-        yield app, fake, page
+        with app_page(app, width=1400, height=1000) as (page, tab, errors):
+            yield app, fake, page
     finally:
-        ctx.close()
-        pw.stop()
-        shutil.rmtree(profile, ignore_errors=True)
         app.stop()
     assert errors == [] and app.errors == [] and tab.worker.errors == []
 
 
 def _row(page, label: str):
     return page.locator("div.mantine-Flex-root").filter(has=page.locator("label", has_text=label)).last
-
-
-def _field(page, label: str):
-    """A text field by its label (viser's text inputs are not tied to their label element)."""
-    return _row(page, label).locator("input").first
 
 
 def _box(page, label: str):

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from conftest import CHROMIUM, CHROMIUM_ARGS, need_browser
+from conftest import field as _field
 from conftest import wait_until as _wait
 from fake_solver import FakeSolver
 
@@ -44,12 +45,6 @@ def env(tmp_path_factory):
         pw.stop()
         app.stop()
     assert app.errors == []
-
-
-def _field(page, label: str):
-    """A text field by its label (viser's text inputs are not tied to their label element)."""
-    row = page.locator("div.mantine-Flex-root").filter(has=page.locator("label", has_text=label)).last
-    return row.locator("input").first
 
 
 def _open(app, browser, count: int):
