@@ -393,7 +393,8 @@ def residual_kernel(
     """
     fresh = np.ones(NB, dtype=np.bool_)
     residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
-                  ctab, r0, creep_law, mu, G, slip, c_n, R, diag, fresh, np.empty((NB, 3, 3)),
+                  ctab, r0, creep_law, mu, G, slip, c_n, R, diag, fresh, fresh,
+                  np.empty((NB, 3, 3)),
                   np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
                   np.empty((NB, 2)), np.empty((el_i.shape[0], NEI)),
                   np.empty((4, 2, 2, NCI)))
@@ -406,14 +407,16 @@ NEI = 14  # fields of a suspension element's contribution (forces, moments on A 
 def residual_core(
     q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
     body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, R, diag,
-    fresh, Arel, Ab, Rg, W, Fg, EI, CI,
+    fresh, need, Arel, Ab, Rg, W, Fg, EI, CI,
 ):
     """:func:`residual_kernel` from parts: the kinematics and gravity of each body (Arel, Ab,
     Rg, W, Fg), each suspension element's forces (EI) and each wheelset's contact (CI) are
     computed where they depend on a body with ``fresh`` True and taken from those arrays
     otherwise; the sums are always formed in the same order, so a residual in which some
     bodies reuse the parts of an earlier call with their same unknowns equals, to the bit,
-    the residual computed afresh (the finite-difference Jacobian relies on this)."""
+    the residual computed afresh (the finite-difference Jacobian relies on this). Only the
+    equations of bodies with ``need`` True are formed (the others are left incomplete); a
+    body with ``fresh`` True needs its own and its neighbours' equations."""
     qd = 2.0 * inv_h * (q - q_n) - qd_n
     for j in range(4):
         qd[15 + 5 * j + 4] = 0.0
@@ -438,42 +441,51 @@ def residual_core(
             ac = V * V * kappa[k]
             Fg[k, 0] = m * (g * sk - ac * ck)
             Fg[k, 1] = m * (-g * ck - ac * sk)
-        F[k, 1] += Fg[k, 0]
-        F[k, 2] += Fg[k, 1]
+        if need[k]:
+            F[k, 1] += Fg[k, 0]
+            F[k, 2] += Fg[k, 1]
     # suspension elements
     for e in range(el_i.shape[0]):
         ka, kb, sidx = el_i[e, 1], el_i[e, 2], el_i[e, 3]
+        if not (need[ka] or need[kb]):
+            continue
         if fresh[ka] or fresh[kb]:
             _element_forces(e, el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI)
         if sidx >= 0 and el_i[e, 0] == 0:
             diag[D_SPRING + sidx] = EI[e, 12]
             diag[D_SPRING + 4 + sidx] = EI[e, 13]
-        F[ka, 0] += EI[e, 0]
-        F[ka, 1] += EI[e, 1]
-        F[ka, 2] += EI[e, 2]
-        M[ka, 0] += EI[e, 3]
-        M[ka, 1] += EI[e, 4]
-        M[ka, 2] += EI[e, 5]
-        F[kb, 0] -= EI[e, 6]
-        F[kb, 1] -= EI[e, 7]
-        F[kb, 2] -= EI[e, 8]
-        M[kb, 0] -= EI[e, 9]
-        M[kb, 1] -= EI[e, 10]
-        M[kb, 2] -= EI[e, 11]
+        if need[ka]:
+            F[ka, 0] += EI[e, 0]
+            F[ka, 1] += EI[e, 1]
+            F[ka, 2] += EI[e, 2]
+            M[ka, 0] += EI[e, 3]
+            M[ka, 1] += EI[e, 4]
+            M[ka, 2] += EI[e, 5]
+        if need[kb]:
+            F[kb, 0] -= EI[e, 6]
+            F[kb, 1] -= EI[e, 7]
+            F[kb, 2] -= EI[e, 8]
+            M[kb, 0] -= EI[e, 9]
+            M[kb, 1] -= EI[e, 10]
+            M[kb, 2] -= EI[e, 11]
     # anti-roll bars
     for e in range(arb.shape[0]):
         ka, kb = int(arb[e, 0]), int(arb[e, 1])
         rel = (q[5 * kb + 2] - phi_t[kb]) - (q[5 * ka + 2] - phi_t[ka])
-        M[ka, 0] += arb[e, 2] * rel
-        _frame_transfer(A, ka, kb, arb[e, 2] * rel, 0.0, 0.0, fB)
-        M[kb, 0] -= fB[0]
-        M[kb, 1] -= fB[1]
-        M[kb, 2] -= fB[2]
+        if need[ka]:
+            M[ka, 0] += arb[e, 2] * rel
+        if need[kb]:
+            _frame_transfer(A, ka, kb, arb[e, 2] * rel, 0.0, 0.0, fB)
+            M[kb, 0] -= fB[0]
+            M[kb, 1] -= fB[1]
+            M[kb, 2] -= fB[2]
     # wheelsets: gyroscopic terms and contact
     out = np.empty((2, 2, NF))
     Vr = max(V, V_MIN)
     for j in range(4):
         k = 3 + j
+        if not need[k]:
+            continue
         i = 5 * k
         Om = V / r0 + q[i + 4]
         Iy = body[k, 2]
@@ -563,14 +575,20 @@ def jacobian_kernel(
     work = (np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
             np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)))
     fresh = np.ones(NB, dtype=np.bool_)
+    need = np.ones(NB, dtype=np.bool_)
     residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
-                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag, fresh, base[0],
+                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag, fresh, need, base[0],
                   base[1], base[2], base[3], base[4], base[5], base[6])
     qq = q.copy()
     for grp in range(n_col):
         # the group's parts are recomputed in every call below; the others stay those at q
         for b in range(NB):
             fresh[b] = colour[b] == grp
+        for k in range(NB):  # the equations the group reaches
+            need[k] = False
+            for b in range(NB):
+                if fresh[b] and touch[k, b]:
+                    need[k] = True
         work[0][...] = base[0]
         work[1][...] = base[1]
         work[2][...] = base[2]
@@ -587,7 +605,7 @@ def jacobian_kernel(
                 Rs = Rp if sgn == 0 else Rm
                 residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
                               arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rs, diag,
-                              fresh, work[0], work[1], work[2], work[3], work[4], work[5],
+                              fresh, need, work[0], work[1], work[2], work[3], work[4], work[5],
                               work[6])
             for b in range(NB):
                 if colour[b] == grp:

@@ -31,9 +31,13 @@ def test_fd_groups_share_no_equations(model):
     assert touch[0, 1] and touch[3, 1] and not touch[3, 2]  # carbody-bogie, bogie-wheelset
 
 
-def test_grouped_jacobian_is_the_columnwise_central_difference_to_the_bit(model):
-    # reference: one unknown stepped at a time through the Python residual, same steps
-    base = steady_curving(model, 400.0, 0.05, 20.0)
+@pytest.mark.parametrize("curve", [(400.0, 0.05, 20.0), (160.0, 0.0, 15.0)])
+def test_grouped_jacobian_is_the_columnwise_central_difference_to_the_bit(model, curve):
+    # reference: one unknown stepped at a time through the Python residual, same steps; the
+    # Jacobian recomputes only the parts of the stepped bodies, so this also checks that the
+    # parts it reuses are those of the unstepped state. R 160 m without cant at 15 m/s puts
+    # the leading outer wheel of each bogie in two-point (tread and flange) contact.
+    base = steady_curving(model, *curve)
     rng = np.random.default_rng(7)
     for _ in range(2):
         q = base.q + rng.normal(0.0, 2e-5, NQ)
