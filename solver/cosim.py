@@ -53,7 +53,7 @@ from scipy.spatial.transform import Rotation
 
 from .coupling import AirVehicleCoupling
 from .errors import ConvergenceError, RailvizError
-from .exchange import CONVERGED, FALLBACK, exchange_kernel
+from .exchange import CONVERGED, FALLBACK, exchange_kernel, march_block
 from .limits import locate_stop
 from .pneumatics.network import load_network
 from .pneumatics.network_stiff import ATOL, stiff_advance
@@ -146,12 +146,16 @@ class _Rows:
     def __len__(self) -> int:
         return self.n
 
-    def append(self, **rows: Any) -> None:
-        if self.n == self.a["q"].shape[0]:
-            for k, v in self.a.items():
+    def reserve(self, k: int) -> None:
+        """Room for k more rows (capacity doubles until it fits)."""
+        while self.n + k > self.a["q"].shape[0]:
+            for key, v in self.a.items():
                 grown = np.empty((2 * v.shape[0],) + v.shape[1:])
                 grown[: self.n] = v[: self.n]
-                self.a[k] = grown
+                self.a[key] = grown
+
+    def append(self, **rows: Any) -> None:
+        self.reserve(1)
         for k, v in rows.items():
             self.a[k][self.n] = v
         self.n += 1
@@ -397,6 +401,65 @@ def _compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y
     return q_out, diag, y_out, u_out
 
 
+class _Block:
+    """The compiled march of a track run (:func:`solver.exchange.march_block`): its state
+    arrays and constant arguments."""
+
+    def __init__(self, run: _Run, stepper: QuasiStaticStepper, track: Track, s1: float) -> None:
+        st, cp = run.sc.solver, run.cp
+        self.run, self.stepper, self.track, self.s1 = run, stepper, track, s1
+        controlled = st.exchange == "controlled"
+        self.veh = run.vehicle_args
+        self.newton = (stepper.tol_f, *run.newton_args, stepper.damping == "natural")
+        self.air = (*run.air_args, cp._V_res if controlled else cp._V_zero)
+        self.air_method = (st.h_a, st.air_method == "rodas3", st.air_rtol, ATOL)
+        self.inputs = run.input_args
+        self.vent = (cp.vent[0] - 1, float(cp.vent[1])) if cp.vent is not None else (-1, 0.0)
+        self.exchange = (controlled, st.coupling_iterations, st.exchange_tol, REDO_MAX)
+        self.V_const = math.nan if track._V_const is None else float(track._V_const)
+        self.backup = (np.empty((NQ, NQ)), np.empty((NQ, NQ)), np.empty(NQ, np.int64),
+                       np.empty(1, np.int64))
+        self.info = np.zeros(6)
+
+    def run_steps(self, n_max: int, q, q_prev, h_prev, y, u, t: float, s_c: float):
+        """Up to n_max steps from the given state; returns (status, q, q_prev, h_prev, y, u, t,
+        s_c) after the steps taken (status DONE, BLOCK_END or FALLBACK: the next step needs
+        the Python path)."""
+        run, sp = self.run, self.stepper
+        buf = run.buf
+        buf.reserve(n_max)
+        st = np.array([t, s_c, 0.0 if h_prev is None else h_prev, 0.0 if q_prev is None else 1.0])
+        qa, qpa, qda = q.copy(), (q if q_prev is None else q_prev).copy(), sp.qd.copy()
+        ya, ua = y.copy(), u.copy()
+        info = self.info
+        info[:] = 0.0
+        info[5] = run.h_air
+        rows = tuple(buf.a[k] for k in ("sc", "q", "diag", "d_A", "theta", "y", "u", "Rg", "Ab"))
+        try:
+            march_block(n_max, self.s1, run.model.arrays.x_off, run.sc.solver.h_v_max,
+                        run.sc.solver.h_v_transition, self.track._tab,
+                        self.track.contact_distance, self.track._length, self.track._speed_tab,
+                        self.V_const, st, qa, qpa, qda, ya, ua, run.alpha, self.veh, self.newton,
+                        sp._J, sp._LU, sp._piv, sp._state, *self.backup, self.air,
+                        self.air_method, self.inputs, self.vent, run.cp._theta_vent,
+                        self.exchange, rows, buf.n, info)
+        except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
+            Jb, LUb, pivb, stateb = self.backup
+            sp._J[:], sp._LU[:], sp._piv[:], sp._state[:] = Jb, LUb, pivb, stateb
+            info[1] = FALLBACK
+        n = int(info[0])
+        buf.n += n
+        run.steps += n
+        run.newton_its += int(info[2])
+        run.redos += int(info[3])
+        run.max_defect = max(run.max_defect, float(info[4]))
+        run.h_air = float(info[5])
+        if n == 0:
+            return int(info[1]), q, q_prev, h_prev, y, u, t, s_c
+        sp.q, sp.qd = qa.copy(), qda.copy()
+        return int(info[1]), qa, qpa, float(st[2]), ya, ua, float(st[0]), float(st[1])
+
+
 # -- track runs -------------------------------------------------------------------------------
 def _step_size(track: Track, s_c: float, x_off: np.ndarray, V: float, sc: Scenario) -> float:
     """h_v [s] at carbody position s_c: short on transitions and near element boundaries."""
@@ -438,15 +501,26 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
     run.record(t, s_c, q, diag, fr, y, u)
     q_prev, h_prev = None, None
     status = "complete"
+    block = _Block(run, stepper, track, s1) if stepper._J is not None else None
+    python_next = False  # the compiled march handed the next step back
     while s_c < s1 - 1e-9:
         if run.cancelled():
             status = "cancelled"
             break
+        if block is not None and not python_next:
+            why, q, q_prev, h_prev, y, u, t, s_c = block.run_steps(
+                BLOCK - len(run.buf) % BLOCK, q, q_prev, h_prev, y, u, t, s_c)
+            if len(run.buf) % BLOCK == 0:
+                run.flush((s_c - s0) / (s1 - s0), track)
+            python_next = why == FALLBACK
+            continue
+        python_next = False
         V = float(track.speed(s_c))
         h_v = _step_size(track, s_c, x_off, V, sc)
         ds = min(V * h_v, s1 - s_c)
         try:
-            out = _advance(run, stepper, track, s_c, ds, q, q_prev, h_prev, y, u, t)
+            out = _advance(run, stepper, track, s_c, ds, q, q_prev, h_prev, y, u, t,
+                           compiled=block is None)
         except ConvergenceError as err:  # walk the failed step again to name a wheel lift
             status = locate_stop(err, _advance, run, stepper, track, ds,
                                  (s_c, q, q_prev, h_prev, y, u, t))
@@ -464,8 +538,9 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
 
 def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, ds: float,
              q: np.ndarray, q_prev, h_prev, y: np.ndarray, u: np.ndarray, t: float,
-             depth: int = 0) -> dict[str, Any]:
-    """One macro step of length ds [m]; halves on Newton failure."""
+             depth: int = 0, compiled: bool = True) -> dict[str, Any]:
+    """One macro step of length ds [m]; halves on Newton failure. ``compiled`` False: the
+    step itself (not its halves) skips :func:`_compiled_exchange` (known to hand back)."""
     model, cp, st = run.model, run.cp, run.sc.solver
     Va, Vb = float(track.speed(s_c)), float(track.speed(s_c + ds))
     h_v = ds / max(0.5 * (Va + Vb), 1e-6)
@@ -491,7 +566,8 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         return q_it, diag
 
     try:
-        fast = _compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star)
+        fast = (_compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star) if compiled
+                else None)
         if fast is not None:
             q_new, diag, y_star, u_new = fast
         else:

@@ -30,16 +30,20 @@ defect     largest link-flow change between the inputs of q* and of q      kg/s
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numba import njit
 
 from .coupling import _flow_change_kernel, _inputs_kernel, _linearised_kernel
 from .pneumatics.network_kernel import rk4_advance
 from .pneumatics.network_stiff import stiff_advance
+from .track_kernel import body_frames, speed_at, step_zone
+from .vehicle.kinematics import body_poses, suspension_kinematics
 from .vehicle.modified_newton import newton_kernel
 from .vehicle.quasistatic import NQ, residual_kernel
 
-__all__ = ["CONVERGED", "FALLBACK", "exchange_kernel"]
+__all__ = ["BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "exchange_kernel", "march_block"]
 
 CONVERGED = 0  # info[0]: the step is solved
 FALLBACK = 1  # info[0]: a vehicle solve needs the Python path (full Newton, retry, halving)
@@ -177,3 +181,110 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     info[2] = n
     info[3] = defect
     info[4] = h_air
+
+
+DONE = 2  # march_block: the end of the track is reached
+BLOCK_END = 3  # march_block: n_max steps taken
+
+
+@njit(cache=True)
+def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp, V_const,
+                st, q, q_prev, qd, y, u, alpha, veh, newton, J, LU, piv, state, Jb, LUb, pivb,
+                stateb, air, air_method, inputs, vent, theta_vent, exchange, rows, row0, info):
+    """Up to n_max macro steps of :func:`solver.cosim.run_track` in one call: step size, body
+    frames, extrapolated q*, :func:`exchange_kernel` and the recorded row of each step, with
+    the same operations as the Python loop (results bit-identical).
+
+    st = [t [s], s_c [m], h_prev [s], has_prev]; q, q_prev, qd (the stepper's rate), y, u are
+    the state, updated in place after each completed step; rows = the recording arrays (sc, q,
+    diag, d_A, theta, y, u, Rg, Ab), written from row0. Stops at the track end s1 [m] (info[1]
+    = DONE), after n_max steps (BLOCK_END), or before a step the compiled exchange cannot take
+    (FALLBACK; J, LU, piv, state are then as before that step, also kept in Jb .. stateb while
+    a step runs). info = [steps done, status, Newton iterations, redos, largest coupling
+    defect [kg/s], last step of the adaptive air integrator [s]] (accumulated)."""
+    body = veh[0]
+    h_a, stiff, rtol, atol = air_method
+    sg, lg, theta_0, dz_file, dz_new = inputs
+    nb = x_off.shape[0]
+    O = np.empty((nb, 3))
+    A = np.empty((nb, 3, 3))
+    kap = np.empty(nb)
+    phi = np.empty(nb)
+    s_b = np.empty(nb)
+    q_out, qd_out = np.empty(q.shape[0]), np.empty(q.shape[0])
+    diag = np.empty(rows[2].shape[1])
+    y_out, u_out = np.empty(y.shape[0]), np.empty(u.shape[0])
+    u_star = np.empty(u.shape[0])
+    ix = np.zeros(5)
+    dA = np.empty(4)
+    th = np.empty(4)
+    info[1] = BLOCK_END
+    for _ in range(n_max):
+        t, s_c = st[0], st[1]
+        if not s_c < s1 - 1e-9:
+            info[1] = DONE
+            return
+        V = speed_at(s_c, sp, length, V_const)
+        for j in range(nb):
+            s_b[j] = s_c + x_off[j]
+        h_v = h_v_transition if step_zone(s_b, sp, length, V * h_v_max + 1e-9) else h_v_max
+        ds = min(V * h_v, s1 - s_c)
+        Va, Vb = speed_at(s_c, sp, length, V_const), speed_at(s_c + ds, sp, length, V_const)
+        h_v = ds / max(0.5 * (Va + Vb), 1e-6)
+        s_n = s_c + ds
+        body_frames(s_n, x_off, tab, G_c, length, O, A, kap, phi, s_b)
+        if st[3] != 0.0:
+            q_star = q + (q - q_prev) * (h_v / st[2])
+        else:
+            q_star = q.copy()
+        t_n = t + h_v
+        vent_j = vent[0] if vent[0] >= 0 and t_n >= vent[1] - 1e-12 else -1
+        _inputs_kernel(q_star, O, A, body, sg, lg, air[2], theta_0, dz_file, dz_new, vent_j,
+                       theta_vent, u_star)
+        H = t_n - t
+        n_sub = max(1, int(math.ceil(H / h_a - 1e-9)))
+        Jb[:] = J
+        LUb[:] = LU
+        pivb[:] = piv
+        stateb[:] = state
+        exchange_kernel(y, H, n_sub, stiff, rtol, atol, info[5], u, u_star, q, qd, h_v, alpha,
+                        O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
+                        theta_0, dz_file, dz_new, vent_j, theta_vent, *exchange, q_out, qd_out,
+                        diag, y_out, u_out, ix)
+        if ix[0] != CONVERGED:
+            J[:] = Jb
+            LU[:] = LUb
+            piv[:] = pivb
+            state[:] = stateb
+            info[1] = FALLBACK
+            return
+        info[2] += ix[1]
+        info[3] += ix[2]
+        info[4] = max(info[4], ix[3])
+        info[5] = ix[4]
+        q_prev[:] = q
+        q[:] = q_out
+        qd[:] = qd_out
+        y[:] = y_out
+        u[:] = u_out
+        st[0] = t + h_v
+        st[1] = s_n
+        st[2] = h_v
+        st[3] = 1.0
+        # the recorded row (solver.cosim._Run.record)
+        r = row0 + int(info[0])
+        rows[0][r, 0] = st[0]
+        rows[0][r, 1] = s_n
+        rows[0][r, 2] = Vb
+        rows[0][r, 3] = kap[0]
+        rows[0][r, 4] = phi[0]
+        rows[1][r] = q
+        rows[2][r] = diag
+        suspension_kinematics(q, O, A, body, sg, lg, dA, th)
+        rows[3][r] = dA
+        for j in range(4):
+            rows[4][r, j] = th[j] + theta_0[j]
+        rows[5][r] = y
+        rows[6][r] = u
+        body_poses(q, O, A, body, rows[7][r], rows[8][r])
+        info[0] += 1

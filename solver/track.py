@@ -238,6 +238,12 @@ class Track:
             "dk": [(e.kappa1 - e.kappa0) / e.length for e in els], "n_pan": self._n_pan,
         }
         self._tab = np.ascontiguousarray([np.asarray(rows[r], dtype=float) for r in tk.ROWS])
+        sp = {"s0": self._s0[:n], "L": L, "V": V, "up": up, "lr_up": lr_up, "v_prev": v_prev,
+              "dn": dn, "dn_from": self._dn_from, "v_next": v_next, "lr_dn": lr_dn,
+              "transition": self._transition}
+        #: speed ramps and transitions for the compiled march (track_kernel.SPEED_ROWS)
+        self._speed_tab = np.ascontiguousarray(
+            [np.asarray(sp[r], dtype=float) for r in tk.SPEED_ROWS])
 
     # -- element lookup -----------------------------------------------------------------------
     @property

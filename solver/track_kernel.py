@@ -165,3 +165,56 @@ def body_frames(s_c: float, x_off: np.ndarray, tab: np.ndarray, G_c: float, leng
         for a in range(3):
             O[j, a] = O[j, a] + A[j, a, 0] * d
     return True
+
+
+# rows of the speed table (Track._speed_tab), one column per element
+SPEED_ROWS = ("s0", "L", "V", "up", "lr_up", "v_prev", "dn", "dn_from", "v_next", "lr_dn",
+              "transition")
+_P_S0, _P_L, _P_V, _P_UP, _P_LRUP, _P_VPREV, _P_DN, _P_DNFROM, _P_VNEXT, _P_LRDN, _P_TR = range(11)
+
+
+@njit(cache=True)
+def speed_at(s: float, sp: np.ndarray, length: float, V_const: float) -> float:
+    """Speed V(s) [m/s] of :meth:`solver.track.Track.speed` (scalar s [m]): the element's set
+    speed with its linear ramps, from the speed table ``sp``; V_const [m/s] if not nan (one
+    speed everywhere)."""
+    if V_const == V_const:
+        return V_const
+    n = sp.shape[1]
+    sc = 0.0 if s < 0.0 else (length if s > length else s)
+    i = _bisect_right(sp[_P_S0], n, sc) - 1
+    if sc >= length:  # the end of the route belongs to the last element
+        i = n - 1
+    i = 0 if i < 0 else (n - 1 if i > n - 1 else i)
+    u = sc - sp[_P_S0, i]
+    v = V_i = sp[_P_V, i]
+    if sp[_P_UP, i] != 0.0 and u < sp[_P_LRUP, i]:
+        va = sp[_P_VPREV, i]
+        v = va + (V_i - va) * u / sp[_P_LRUP, i]
+    if sp[_P_DN, i] != 0.0 and u > sp[_P_DNFROM, i]:
+        vb = sp[_P_VNEXT, i]
+        v = vb + (V_i - vb) * (sp[_P_L, i] - u) / sp[_P_LRDN, i]
+    return v
+
+
+@njit(cache=True)
+def step_zone(s: np.ndarray, sp: np.ndarray, length: float, margin: float) -> bool:
+    """:meth:`solver.track.Track.step_zone`: True if any s [m] lies on a transition or closer
+    than ``margin`` [m] to an inner element boundary."""
+    n = sp.shape[1]
+    s0 = sp[_P_S0]
+    for k in range(s.shape[0]):
+        si = s[k]
+        # bisect_right over the n element starts and the route end
+        j = _bisect_right(s0, n, si)
+        if j == n and si >= length:
+            j = n + 1
+        if sp[_P_TR, 0 if j < 1 else (n - 1 if j > n else j - 1)] != 0.0:
+            return True
+        lo = j - 1 if j - 1 < n - 1 else n - 1
+        if lo >= 1 and abs(s0[lo] - si) < margin:
+            return True
+        hi = j if j > 1 else 1
+        if hi <= n - 1 and abs(s0[hi] - si) < margin:
+            return True
+    return False

@@ -11,6 +11,7 @@ from conftest import SAMPLES
 from solver import load_scenario, simulate
 from solver.cosim import air_network
 from solver.coupling import AirVehicleCoupling
+from solver.exchange import FALLBACK
 from solver.vehicle import QuasiStaticModel
 from solver.vehicle.quasistatic import NQ
 from solver.vehicle.steady import _MAX_STEP, _TOL_X, ACCEPT_F, steady_curving
@@ -89,30 +90,38 @@ def test_mass_balance_rows_equal_the_per_row_balance():
 ])
 def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, settings):
     # the curve entry (transition, element boundaries, LV switching; the whole curve also has
-    # steps that need the full Newton, where the compiled step hands back to Python): every
-    # channel and every counter of the run with the compiled macro step equals the run with
-    # the Python path
+    # steps that need the full Newton, where the compiled march hands the step back to
+    # Python): every channel, every counter and every progress block of the run with the
+    # compiled march equals the run with the Python path
     import solver.cosim as cosim
 
     ov = {"scenario.s_end": 120.0, **settings}
     if ov["scenario.s_end"] is None:
         del ov["scenario.s_end"]
-    compiled = cosim._compiled_exchange
-    handed_back = []
+    run_steps = cosim._Block.run_steps
+    statuses = []
 
-    def counted(*a, **k):
-        out = compiled(*a, **k)
-        handed_back.append(out is None)
+    def counted(self, *a, **k):
+        out = run_steps(self, *a, **k)
+        statuses.append(out[0])
         return out
 
-    monkeypatch.setattr(cosim, "_compiled_exchange", counted)
-    fast = simulate(load_scenario(SAMPLES / "single_curve_r160.toml", **ov))
+    def run():
+        blocks = []
+        sol = simulate(load_scenario(SAMPLES / "single_curve_r160.toml", **ov),
+                       progress=lambda f, b: blocks.append((f, b)))
+        return sol, blocks
+
+    monkeypatch.setattr(cosim._Block, "run_steps", counted)
+    fast, fast_blocks = run()
+    monkeypatch.setattr(cosim, "_Block", lambda *a, **k: None)
     monkeypatch.setattr(cosim, "_compiled_exchange", lambda *a, **k: None)
-    slow = simulate(load_scenario(SAMPLES / "single_curve_r160.toml", **ov))
+    slow, slow_blocks = run()
     assert fast.complete and slow.complete
-    assert sum(handed_back) < len(handed_back) / 10  # the compiled step does the work
+    handed_back = statuses.count(FALLBACK)
+    assert len(statuses) >= fast.meta["steps"] / 50  # the compiled march does the work ...
     if "scenario.s_end" not in ov:
-        assert sum(handed_back) > 0  # ... and the hand-back with the Jacobian restored is used
+        assert handed_back > 0  # ... and hands steps back with the Jacobian restored
     for key in ("steps", "newton_iterations", "halvings", "exchange_redos",
                 "max_coupling_defect_kg_s"):
         assert fast.meta[key] == slow.meta[key], key
@@ -120,3 +129,8 @@ def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, se
     assert set(fast.data) == set(slow.data)
     for name, v in slow.data.items():
         assert np.array_equal(np.asarray(fast.data[name]), np.asarray(v), equal_nan=True), name
+    assert [f for f, _ in fast_blocks] == [f for f, _ in slow_blocks]
+    for (_, b1), (_, b2) in zip(fast_blocks, slow_blocks, strict=True):
+        assert (b1 is None) == (b2 is None)
+        if b1 is not None:
+            assert all(np.array_equal(b1.data[k], b2.data[k], equal_nan=True) for k in b2.data)

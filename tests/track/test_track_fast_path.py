@@ -1,7 +1,8 @@
 """The compiled per-step track queries against an independent element-by-element walk.
 
 ``track_frames`` (one compiled call for all bodies), ``Track.frame`` / ``frame_data`` /
-``position`` (the same kernel for arrays), ``Track.speed`` and ``Track.step_zone`` are checked
+``position`` (the same kernel for arrays), ``Track.speed`` and ``Track.step_zone`` (and their
+compiled twins of the march) are checked
 on every shipped track and on a route with every element kind, at random positions and where
 the bodies straddle element boundaries or the route ends. The reference shares no table and no
 lookup with ``solver.track``: it scans the element list, integrates the curvature law with
@@ -24,6 +25,7 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
+from solver import track_kernel as tk
 from solver.track import Element, Track, load_track
 from solver.vehicle.frames import track_frames
 
@@ -221,11 +223,16 @@ def test_speed_and_step_zone_match_the_walk(samples, which):
     tr = mixed_route() if which == "mixed" else shipped_tracks(samples)[which]
     ref = Walk(tr)
     s_c = carbody_positions(tr, 400, 13, every_body=len(tr.elements) < 20)
+    V_const = math.nan if tr._V_const is None else tr._V_const
     for c in s_c.tolist():
         assert float(tr.speed(c)) == pytest.approx(ref.speed(c), rel=0, abs=TOL), c
+        # the compiled march's twins give the same bits
+        assert tk.speed_at(c, tr._speed_tab, tr.length, V_const) == float(tr.speed(c)), c
         s_b = (c + X_OFF).tolist()
         for margin in (0.0, 1.4, 5.0):
             assert tr.step_zone(s_b, margin) == any(ref.in_zone(s, margin) for s in s_b), (c, margin)
+            assert tk.step_zone(c + X_OFF, tr._speed_tab, tr.length, margin) == tr.step_zone(
+                s_b, margin), (c, margin)
     np.testing.assert_allclose(tr.speed(s_c), [ref.speed(c) for c in s_c.tolist()], rtol=0, atol=TOL)
     assert tr.step_zone(np.array(s_c[:3]), 0.0) == tr.step_zone(s_c[:3].tolist(), 0.0)
 
