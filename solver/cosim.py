@@ -53,7 +53,7 @@ from scipy.spatial.transform import Rotation
 
 from .coupling import AirVehicleCoupling
 from .errors import ConvergenceError, RailvizError
-from .exchange import CONVERGED, FALLBACK, exchange_kernel, march_block
+from .exchange import FALLBACK, REDO_MAX, CompiledMarch, compiled_exchange
 from .limits import locate_stop
 from .pneumatics.network import load_network
 from .pneumatics.network_stiff import ATOL, stiff_advance
@@ -285,7 +285,6 @@ class _Run:
 
 
 # -- exchange ---------------------------------------------------------------------------------
-REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
 
 
 def coupling_defect(cp: AirVehicleCoupling, y: np.ndarray, u_star: np.ndarray,
@@ -362,104 +361,6 @@ def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     return q_new, extra, y_star, u_new
 
 
-def _compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y: np.ndarray,
-                       t: float, t_n: float, h_v: float, u: np.ndarray, u_star: np.ndarray
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """:func:`exchange_step` of a track step in one compiled call (:mod:`solver.exchange`):
-    (q, diag, y at t_n, inputs of q), or None when the step needs the Python path (full Newton,
-    closed-spring retry, halving; the stepper's Jacobian is then restored)."""
-    st, cp = run.sc.solver, run.cp
-    if stepper._J is None:
-        return None
-    controlled = st.exchange == "controlled"
-    saved = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(), stepper._state.copy())
-    H = float(t_n - t)
-    n_sub = max(1, int(math.ceil(H / st.h_a - 1e-9)))
-    vent_j = cp.vent[0] - 1 if cp.vent is not None and t_n >= cp.vent[1] - 1e-12 else -1
-    q_out, qd_out = np.empty(NQ), np.empty(NQ)
-    diag, y_out, u_out = np.empty(NDIAG), np.empty_like(y), np.empty_like(u)
-    info = np.zeros(5)
-    try:
-        exchange_kernel(y, H, n_sub, st.air_method == "rodas3", st.air_rtol, ATOL, run.h_air,
-                        u, u_star, stepper.q, stepper.qd, h_v, run.alpha,
-                        fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V), *run.vehicle_args,
-                        stepper._J, stepper._LU, stepper._piv, stepper._state, stepper.tol_f,
-                        *run.newton_args, stepper.damping == "natural",
-                        *run.air_args, cp._V_res if controlled else cp._V_zero, *run.input_args,
-                        vent_j, cp._theta_vent, controlled, st.coupling_iterations,
-                        st.exchange_tol, REDO_MAX, q_out, qd_out, diag, y_out, u_out, info)
-    except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
-        info[0] = FALLBACK
-    if info[0] != CONVERGED:
-        stepper._J[:], stepper._LU[:], stepper._piv[:], stepper._state[:] = saved
-        return None
-    stepper.q, stepper.qd = q_out, qd_out
-    run.newton_its += int(info[1])
-    run.redos += int(info[2])
-    run.max_defect = max(run.max_defect, float(info[3]))
-    run.h_air = float(info[4])
-    return q_out, diag, y_out, u_out
-
-
-class _Block:
-    """The compiled march of a track run (:func:`solver.exchange.march_block`): its state
-    arrays and constant arguments."""
-
-    def __init__(self, run: _Run, stepper: QuasiStaticStepper, track: Track, s1: float) -> None:
-        st, cp = run.sc.solver, run.cp
-        self.run, self.stepper, self.track, self.s1 = run, stepper, track, s1
-        controlled = st.exchange == "controlled"
-        self.veh = run.vehicle_args
-        self.newton = (stepper.tol_f, *run.newton_args, stepper.damping == "natural")
-        self.air = (*run.air_args, cp._V_res if controlled else cp._V_zero)
-        self.air_method = (st.h_a, st.air_method == "rodas3", st.air_rtol, ATOL)
-        self.inputs = run.input_args
-        self.vent = (cp.vent[0] - 1, float(cp.vent[1])) if cp.vent is not None else (-1, 0.0)
-        self.exchange = (controlled, st.coupling_iterations, st.exchange_tol, REDO_MAX)
-        self.V_const = math.nan if track._V_const is None else float(track._V_const)
-        self.backup = (np.empty((NQ, NQ)), np.empty((NQ, NQ)), np.empty(NQ, np.int64),
-                       np.empty(1, np.int64))
-        self.info = np.zeros(6)
-
-    def run_steps(self, n_max: int, q, q_prev, h_prev, y, u, t: float, s_c: float):
-        """Up to n_max steps from the given state; returns (status, q, q_prev, h_prev, y, u, t,
-        s_c) after the steps taken (status DONE, BLOCK_END or FALLBACK: the next step needs
-        the Python path)."""
-        run, sp = self.run, self.stepper
-        buf = run.buf
-        buf.reserve(n_max)
-        st = np.array([t, s_c, 0.0 if h_prev is None else h_prev, 0.0 if q_prev is None else 1.0])
-        qa, qpa, qda = q.copy(), (q if q_prev is None else q_prev).copy(), sp.qd.copy()
-        ya, ua = y.copy(), u.copy()
-        info = self.info
-        info[:] = 0.0
-        info[5] = run.h_air
-        rows = tuple(buf.a[k] for k in ("sc", "q", "diag", "d_A", "theta", "y", "u", "Rg", "Ab"))
-        try:
-            march_block(n_max, self.s1, run.model.arrays.x_off, run.sc.solver.h_v_max,
-                        run.sc.solver.h_v_transition, self.track._tab,
-                        self.track.contact_distance, self.track._length, self.track._speed_tab,
-                        self.V_const, st, qa, qpa, qda, ya, ua, run.alpha, self.veh, self.newton,
-                        sp._J, sp._LU, sp._piv, sp._state, *self.backup, self.air,
-                        self.air_method, self.inputs, self.vent, run.cp._theta_vent,
-                        self.exchange, rows, buf.n, info)
-        except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
-            Jb, LUb, pivb, stateb = self.backup
-            sp._J[:], sp._LU[:], sp._piv[:], sp._state[:] = Jb, LUb, pivb, stateb
-            info[1] = FALLBACK
-        n = int(info[0])
-        buf.n += n
-        run.steps += n
-        run.newton_its += int(info[2])
-        run.redos += int(info[3])
-        run.max_defect = max(run.max_defect, float(info[4]))
-        run.h_air = float(info[5])
-        if n == 0:
-            return int(info[1]), q, q_prev, h_prev, y, u, t, s_c
-        sp.q, sp.qd = qa.copy(), qda.copy()
-        return int(info[1]), qa, qpa, float(st[2]), ya, ua, float(st[0]), float(st[1])
-
-
 # -- track runs -------------------------------------------------------------------------------
 def _step_size(track: Track, s_c: float, x_off: np.ndarray, V: float, sc: Scenario) -> float:
     """h_v [s] at carbody position s_c: short on transitions and near element boundaries."""
@@ -501,7 +402,7 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
     run.record(t, s_c, q, diag, fr, y, u)
     q_prev, h_prev = None, None
     status = "complete"
-    block = _Block(run, stepper, track, s1) if stepper._J is not None else None
+    block = CompiledMarch(run, stepper, track, s1) if stepper._J is not None else None
     python_next = False  # the compiled march handed the next step back
     while s_c < s1 - 1e-9:
         if run.cancelled():
@@ -540,7 +441,8 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
              q: np.ndarray, q_prev, h_prev, y: np.ndarray, u: np.ndarray, t: float,
              depth: int = 0, compiled: bool = True) -> dict[str, Any]:
     """One macro step of length ds [m]; halves on Newton failure. ``compiled`` False: the
-    step itself (not its halves) skips :func:`_compiled_exchange` (known to hand back)."""
+    step itself (not its halves) skips :func:`solver.exchange.compiled_exchange` (known to
+    hand back)."""
     model, cp, st = run.model, run.cp, run.sc.solver
     Va, Vb = float(track.speed(s_c)), float(track.speed(s_c + ds))
     h_v = ds / max(0.5 * (Va + Vb), 1e-6)
@@ -566,7 +468,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         return q_it, diag
 
     try:
-        fast = (_compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star) if compiled
+        fast = (compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star) if compiled
                 else None)
         if fast is not None:
             q_new, diag, y_star, u_new = fast

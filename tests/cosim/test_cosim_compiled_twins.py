@@ -98,7 +98,7 @@ def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, se
     ov = {"scenario.s_end": 120.0, **settings}
     if ov["scenario.s_end"] is None:
         del ov["scenario.s_end"]
-    run_steps = cosim._Block.run_steps
+    run_steps = cosim.CompiledMarch.run_steps
     statuses = []
 
     def counted(self, *a, **k):
@@ -112,10 +112,10 @@ def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, se
                        progress=lambda f, b: blocks.append((f, b)))
         return sol, blocks
 
-    monkeypatch.setattr(cosim._Block, "run_steps", counted)
+    monkeypatch.setattr(cosim.CompiledMarch, "run_steps", counted)
     fast, fast_blocks = run()
-    monkeypatch.setattr(cosim, "_Block", lambda *a, **k: None)
-    monkeypatch.setattr(cosim, "_compiled_exchange", lambda *a, **k: None)
+    monkeypatch.setattr(cosim, "CompiledMarch", lambda *a, **k: None)
+    monkeypatch.setattr(cosim, "compiled_exchange", lambda *a, **k: None)
     slow, slow_blocks = run()
     assert fast.complete and slow.complete
     handed_back = statuses.count(FALLBACK)
