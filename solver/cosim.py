@@ -409,9 +409,10 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
             status = "cancelled"
             break
         if block is not None and not python_next:
+            n0 = len(run.buf)
             why, q, q_prev, h_prev, y, u, t, s_c = block.run_steps(
-                BLOCK - len(run.buf) % BLOCK, q, q_prev, h_prev, y, u, t, s_c)
-            if len(run.buf) % BLOCK == 0:
+                BLOCK - n0 % BLOCK, q, q_prev, h_prev, y, u, t, s_c)
+            if len(run.buf) > n0 and len(run.buf) % BLOCK == 0:
                 run.flush((s_c - s0) / (s1 - s0), track)
             python_next = why == FALLBACK
             continue

@@ -374,6 +374,8 @@ class CompiledMarch:
         info = self.info
         info[:] = 0.0
         info[5] = run.h_air
+        Jb, LUb, pivb, stateb = self.backup  # the state to restore if a step raises
+        Jb[:], LUb[:], pivb[:], stateb[:] = sp._J, sp._LU, sp._piv, sp._state
         rows = tuple(buf.a[k] for k in ("sc", "q", "diag", "d_A", "theta", "y", "u", "Rg", "Ab"))
         try:
             march_block(n_max, self.s1, run.model.arrays.x_off, run.sc.solver.h_v_max,

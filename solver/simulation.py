@@ -4,8 +4,10 @@ Contract used by the CLI, the web app and the sweeps:
 
 - ``progress(fraction, block)`` is called from the solving thread every few steps with the run
   fraction done (0..1) and a Solution of the rows solved since the last call (or None);
-- ``cancel`` is any object with ``is_set()`` (``threading.Event``); it is checked between vehicle
-  steps, and a cancelled run returns the rows so far with ``meta["status"] = "cancelled"``;
+- ``cancel`` is any object with ``is_set()`` (``threading.Event``); it is checked between
+  progress blocks (at most 50 vehicle steps, tens of milliseconds: track runs march a block in
+  one compiled call) and a cancelled run returns the rows so far with
+  ``meta["status"] = "cancelled"``;
 - a run that fails returns the rows up to the failure with ``meta["status"]`` saying where (s, t)
   and why, unless nothing could be solved, in which case the error is raised.
 """
@@ -40,7 +42,7 @@ def simulate(
     progress : callable, optional
         ``progress(fraction [-], block)``, see the module docstring.
     cancel : object with ``is_set()``, optional
-        Checked between vehicle steps.
+        Checked between progress blocks (at most 50 vehicle steps).
     """
     if method not in METHODS:
         raise RailvizError(f"method {method!r} unknown (allowed: {', '.join(METHODS)})")

@@ -26,6 +26,7 @@ balances m (V^2 kappa cos phi_t - g sin phi_t)); Y/Q is signed in the same way.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -246,6 +247,14 @@ def full_newton_kernel(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, e
     info[6] = code
 
 
+@functools.lru_cache(maxsize=8)
+def _pair_and_arrays(name: str):
+    """(contact table of a shipped pair, its arrays with softened absent patches), once per
+    process: the table file is keyed by its inputs, and nothing writes to these arrays."""
+    table = standard_pair(name)
+    return table, soften_vanishing_patches(table.arrays)
+
+
 class QuasiStaticModel:
     """The quasi-static equations of one vehicle: residual, Jacobian and a Newton solve.
 
@@ -296,8 +305,7 @@ class QuasiStaticModel:
             self.ctab = conical_table(p.G_c / 2, p.r0, p.contact.conicity)
             self.G = p.contact.G
         else:
-            table = standard_pair(self.profiles)
-            self.ctab = soften_vanishing_patches(table.arrays)
+            table, self.ctab = _pair_and_arrays(self.profiles)
             self.G = table.G
             if abs(table.r0 - p.r0) > 1e-3:
                 raise ParameterError(p.file, "geometry.r0", f"{p.r0:g} m does not match the "

@@ -84,7 +84,8 @@ def test_mass_balance_rows_equal_the_per_row_balance():
     {"scenario.s_end": None},  # whole curve, controlled exchange (Aitken-relaxed redos)
     {"solver.exchange": "explicit"},
     {"solver.exchange": "explicit", "solver.coupling_iterations": 2},
-    {"solver.rates": "paper"},
+    # whole curve: a handed-back step ends on a progress block, the next hands back at once
+    {"scenario.s_end": None, "solver.rates": "paper"},
     {"solver.air_method": "rodas3"},
     {"lv.dead_zone_deg": 2.0, "air.fault.vent_spring": 2, "air.fault.t_start": 3.0},
 ])
