@@ -196,10 +196,16 @@ class _Run:
         self.vehicle_args = (a.body, a.el_i, a.el_f, a.arb, m.ctab, m.params.r0,
                              _CREEP_IDS[m.creep_law], m.mu, m.G, _FD_STEP)
         self.newton_args = (_TOL_X * 10.0, _MAX_STEP)
+        controlled = s.exchange == "controlled"
+        # the stiffness the exchange linearises with: spring and reservoir, or closed spring
         self.air_args = (cp.net.arrays, cp._nn, cp._iu, cp._node_a_arr, float(cp.P_at),
-                         *cp._sp_args)
+                         *cp._sp_args, cp._V_res if controlled else cp._V_zero)
+        self.air_method_args = (s.air_method == "rodas3", s.air_rtol, ATOL)
         self.input_args = (m._sg, m._lg, cp.theta_0, cp._dz_file,
                            -1.0 if cp.dead_zone is None else float(cp.dead_zone))
+        #: vented LV (0..3, -1: none) and the time it opens [s]
+        self.vent_args = (cp.vent[0] - 1, float(cp.vent[1])) if cp.vent is not None else (-1, 0.0)
+        self.exchange_args = (controlled, s.coupling_iterations, s.exchange_tol, REDO_MAX)
 
     def air(self, y: np.ndarray, t: float, t_n: float, u: np.ndarray, u_n: np.ndarray,
             h0: float) -> tuple[np.ndarray, np.ndarray, float]:
@@ -366,7 +372,7 @@ def _step_size(track: Track, s_c: float, x_off: np.ndarray, V: float, sc: Scenar
     """h_v [s] at carbody position s_c: short on transitions and near element boundaries."""
     st = sc.solver
     margin = V * st.h_v_max + 1e-9
-    if track.step_zone((s_c + x_off).tolist(), margin):
+    if track.step_zone(s_c + x_off, margin):
         return st.h_v_transition
     return st.h_v_max
 

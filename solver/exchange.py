@@ -38,7 +38,7 @@ from numba import njit
 
 from .coupling import _flow_change_kernel, _inputs_kernel, _linearised_kernel
 from .pneumatics.network_kernel import rk4_advance
-from .pneumatics.network_stiff import ATOL, stiff_advance
+from .pneumatics.network_stiff import stiff_advance
 from .track_kernel import body_frames, speed_at, step_zone
 from .vehicle.kinematics import body_poses, suspension_kinematics
 from .vehicle.modified_newton import newton_kernel
@@ -308,26 +308,24 @@ def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y:
     (:func:`exchange_kernel`): (q, diag, y at t_n, inputs of q), or None when the step needs
     the Python path (full Newton, closed-spring retry, halving; the stepper's Jacobian is then
     restored)."""
-    st, cp = run.sc.solver, run.cp
     if stepper._J is None:
         return None
-    controlled = st.exchange == "controlled"
     saved = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(), stepper._state.copy())
     H = float(t_n - t)
-    n_sub = max(1, int(math.ceil(H / st.h_a - 1e-9)))
-    vent_j = cp.vent[0] - 1 if cp.vent is not None and t_n >= cp.vent[1] - 1e-12 else -1
+    n_sub = max(1, int(math.ceil(H / run.sc.solver.h_a - 1e-9)))
+    j, t_vent = run.vent_args
+    vent_j = j if j >= 0 and t_n >= t_vent - 1e-12 else -1
     q_out, qd_out = np.empty(NQ), np.empty(NQ)
     diag, y_out, u_out = np.empty(NDIAG), np.empty_like(y), np.empty_like(u)
     info = np.zeros(5)
     try:
-        exchange_kernel(y, H, n_sub, st.air_method == "rodas3", st.air_rtol, ATOL, run.h_air,
-                        u, u_star, stepper.q, stepper.qd, h_v, run.alpha,
-                        fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V), *run.vehicle_args,
-                        stepper._J, stepper._LU, stepper._piv, stepper._state, stepper.tol_f,
-                        *run.newton_args, stepper.damping == "natural",
-                        *run.air_args, cp._V_res if controlled else cp._V_zero, *run.input_args,
-                        vent_j, cp._theta_vent, controlled, st.coupling_iterations,
-                        st.exchange_tol, REDO_MAX, q_out, qd_out, diag, y_out, u_out, info)
+        exchange_kernel(y, H, n_sub, *run.air_method_args, run.h_air, u, u_star, stepper.q,
+                        stepper.qd, h_v, run.alpha, fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V),
+                        *run.vehicle_args, stepper._J, stepper._LU, stepper._piv,
+                        stepper._state, stepper.tol_f, *run.newton_args,
+                        stepper.damping == "natural", *run.air_args, *run.input_args, vent_j,
+                        run.cp._theta_vent, *run.exchange_args, q_out, qd_out, diag, y_out,
+                        u_out, info)
     except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
         info[0] = FALLBACK
     if info[0] != CONVERGED:
@@ -346,16 +344,9 @@ class CompiledMarch:
     arrays and constant arguments."""
 
     def __init__(self, run: _Run, stepper: QuasiStaticStepper, track: Track, s1: float) -> None:
-        st, cp = run.sc.solver, run.cp
         self.run, self.stepper, self.track, self.s1 = run, stepper, track, s1
-        controlled = st.exchange == "controlled"
-        self.veh = run.vehicle_args
         self.newton = (stepper.tol_f, *run.newton_args, stepper.damping == "natural")
-        self.air = (*run.air_args, cp._V_res if controlled else cp._V_zero)
-        self.air_method = (st.h_a, st.air_method == "rodas3", st.air_rtol, ATOL)
-        self.inputs = run.input_args
-        self.vent = (cp.vent[0] - 1, float(cp.vent[1])) if cp.vent is not None else (-1, 0.0)
-        self.exchange = (controlled, st.coupling_iterations, st.exchange_tol, REDO_MAX)
+        self.air_method = (run.sc.solver.h_a, *run.air_method_args)
         self.V_const = math.nan if track._V_const is None else float(track._V_const)
         self.backup = (np.empty((NQ, NQ)), np.empty((NQ, NQ)), np.empty(NQ, np.int64),
                        np.empty(1, np.int64))
@@ -381,12 +372,11 @@ class CompiledMarch:
             march_block(n_max, self.s1, run.model.arrays.x_off, run.sc.solver.h_v_max,
                         run.sc.solver.h_v_transition, self.track._tab,
                         self.track.contact_distance, self.track._length, self.track._speed_tab,
-                        self.V_const, st, qa, qpa, qda, ya, ua, run.alpha, self.veh, self.newton,
-                        sp._J, sp._LU, sp._piv, sp._state, *self.backup, self.air,
-                        self.air_method, self.inputs, self.vent, run.cp._theta_vent,
-                        self.exchange, rows, buf.n, info)
+                        self.V_const, st, qa, qpa, qda, ya, ua, run.alpha, run.vehicle_args,
+                        self.newton, sp._J, sp._LU, sp._piv, sp._state, *self.backup,
+                        run.air_args, self.air_method, run.input_args, run.vent_args,
+                        run.cp._theta_vent, run.exchange_args, rows, buf.n, info)
         except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
-            Jb, LUb, pivb, stateb = self.backup
             sp._J[:], sp._LU[:], sp._piv[:], sp._state[:] = Jb, LUb, pivb, stateb
             info[1] = FALLBACK
         n = int(info[0])

@@ -208,12 +208,7 @@ class Track:
         # Python lists of the same values for the scalar path.
         self._s0_l = self._s0.tolist()
         self._L_l, self._k0_l, self._c0_l = L.tolist(), k0.tolist(), c0.tolist()
-        self._dkap_l, self._dcant_l, self._V_l = self._dkap.tolist(), self._dcant.tolist(), V.tolist()
-        self._up_l, self._dn_l = up.tolist(), dn.tolist()
-        self._lr_up_l, self._lr_dn_l = lr_up.tolist(), lr_dn.tolist()
-        self._v_prev_l, self._v_next_l = v_prev.tolist(), v_next.tolist()
-        self._dn_from_l = self._dn_from.tolist()
-        self._transition_l = self._transition.tolist()
+        self._dkap_l, self._dcant_l = self._dkap.tolist(), self._dcant.tolist()
         self._length = float(self._s0[-1])
         # Heading and position at the element starts.
         self._psi0 = np.zeros(n + 1)
@@ -293,21 +288,10 @@ class Track:
     def step_zone(self, s: Any, margin: float) -> bool:
         """True if any of the arc lengths s [m] (a sequence of floats, e.g. the body
         positions) lies on a transition or closer than ``margin`` [m] to an element boundary
-        other than the two route ends: where the co-simulation takes its short step."""
-        s0, tr = self._s0_l, self._transition_l
-        n = len(tr)
-        for si in s:
-            j = bisect_right(s0, si)  # s0[j-1] <= si < s0[j]
-            if tr[0 if j < 1 else (n - 1 if j > n else j - 1)]:
-                return True
-            # nearest inner boundaries (s0[1] ... s0[n-1]) below and above si
-            lo = j - 1 if j - 1 < n - 1 else n - 1
-            if lo >= 1 and abs(s0[lo] - si) < margin:
-                return True
-            hi = j if j > 1 else 1
-            if hi <= n - 1 and abs(s0[hi] - si) < margin:
-                return True
-        return False
+        other than the two route ends: where the co-simulation takes its short step (the
+        compiled :func:`solver.track_kernel.step_zone`, which the march calls too)."""
+        return bool(tk.step_zone(np.asarray(s, dtype=float).ravel(), self._speed_tab,
+                                 self._length, float(margin)))
 
     # -- along-track functions ----------------------------------------------------------------
     def curvature(self, s: Any) -> np.ndarray:
@@ -411,16 +395,10 @@ class Track:
             if scalar:
                 return np.array(self._V_const)
             return np.full(np.shape(s), self._V_const)
-        if scalar:
-            i, u = self._locate1(float(s))
-            v = V_i = self._V_l[i]
-            if self._up_l[i] and u < self._lr_up_l[i]:  # speed up at the start of element i
-                va = self._v_prev_l[i]
-                v = va + (V_i - va) * u / self._lr_up_l[i]
-            if self._dn_l[i] and u > self._dn_from_l[i]:  # slow down at the end of element i
-                vb = self._v_next_l[i]
-                v = vb + (V_i - vb) * (self._L_l[i] - u) / self._lr_dn_l[i]
-            return np.array(v)
+        if scalar:  # the compiled twin the march uses (speed-up and slow-down ramps)
+            if not math.isfinite(s):
+                raise ValueError("s must be finite")
+            return np.array(tk.speed_at(float(s), self._speed_tab, self._length, math.nan))
         s, i, u = self._locate(s)
         shape = np.shape(s)
         i, u = np.atleast_1d(i), np.atleast_1d(u)
