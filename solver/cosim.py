@@ -2,7 +2,8 @@
 
 For the macro step t_n -> t_{n+1} = t_n + h_v:
 
-1. extrapolate q* at t_{n+1} linearly from the last two vehicle solutions;
+1. extrapolate q* at t_{n+1} linearly from the last two vehicle solutions (the controlled
+   exchange: quadratically through the last three, :func:`solver.exchange.extrapolate_q`);
 2. integrate the air network by RK4 with step <= h_a from t_n to t_{n+1}, its inputs (spring
    deflections d_A and LV lever angles theta_L) linear between their values at q_n and q*;
 3. solve the vehicle equations at t_{n+1} by Newton-Raphson with the air-spring forces of the
@@ -53,7 +54,7 @@ from scipy.spatial.transform import Rotation
 
 from .coupling import AirVehicleCoupling
 from .errors import ConvergenceError, RailvizError
-from .exchange import FALLBACK, REDO_MAX, CompiledMarch, compiled_exchange
+from .exchange import FALLBACK, REDO_MAX, CompiledMarch, compiled_exchange, extrapolate_q
 from .limits import locate_stop
 from .pneumatics.network import load_network
 from .pneumatics.network_stiff import ATOL, stiff_advance
@@ -367,6 +368,19 @@ def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     return q_new, extra, y_star, u_new
 
 
+def _predict(run: _Run, q: np.ndarray, q_prev, h_prev, past2, h_v: float) -> np.ndarray:
+    """q* of the next step [m, rad] (:func:`solver.exchange.extrapolate_q`, the compiled
+    march's own): linear from the last two solutions, quadratic through the last three with
+    the controlled exchange."""
+    if q_prev is None:
+        return q
+    q_2, h_2 = past2 if past2 is not None else (q_prev, 0.0)
+    out = np.empty_like(q)
+    extrapolate_q(q, q_prev, float(h_prev), q_2, float(h_2), float(h_v),
+                  run.exchange_args[0], out)
+    return out
+
+
 # -- track runs -------------------------------------------------------------------------------
 def _step_size(track: Track, s_c: float, x_off: np.ndarray, V: float, sc: Scenario) -> float:
     """h_v [s] at carbody position s_c: short on transitions and near element boundaries."""
@@ -406,7 +420,7 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
     _, diag = model.residual(q, fr, F_AS=F_eff, k_AS=k_eff)
     t, s_c = 0.0, s0
     run.record(t, s_c, q, diag, fr, y, u)
-    q_prev, h_prev = None, None
+    q_prev, h_prev, past2 = None, None, None
     status = "complete"
     block = CompiledMarch(run, stepper, track, s1) if stepper._J is not None else None
     python_next = False  # the compiled march handed the next step back
@@ -416,8 +430,8 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
             break
         if block is not None and not python_next:
             n0 = len(run.buf)
-            why, q, q_prev, h_prev, y, u, t, s_c = block.run_steps(
-                BLOCK - n0 % BLOCK, q, q_prev, h_prev, y, u, t, s_c)
+            why, q, q_prev, h_prev, past2, y, u, t, s_c = block.run_steps(
+                BLOCK - n0 % BLOCK, q, q_prev, h_prev, past2, y, u, t, s_c)
             if len(run.buf) > n0 and len(run.buf) % BLOCK == 0:
                 run.flush((s_c - s0) / (s1 - s0), track)
             python_next = why == FALLBACK
@@ -428,11 +442,12 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
         ds = min(V * h_v, s1 - s_c)
         try:
             out = _advance(run, stepper, track, s_c, ds, q, q_prev, h_prev, y, u, t,
-                           compiled=block is None)
+                           compiled=block is None, past2=past2)
         except ConvergenceError as err:  # walk the failed step again to name a wheel lift
             status = locate_stop(err, _advance, run, stepper, track, ds,
                                  (s_c, q, q_prev, h_prev, y, u, t))
             break
+        past2 = None if q_prev is None else (q_prev, h_prev)
         q_prev, h_prev = q, out["h_v"]
         q, y, u, t, s_c, fr, diag = (out[k] for k in ("q", "y", "u", "t", "s", "fr", "diag"))
         run.record(t, s_c, q, diag, fr, y, u)
@@ -446,16 +461,18 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
 
 def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, ds: float,
              q: np.ndarray, q_prev, h_prev, y: np.ndarray, u: np.ndarray, t: float,
-             depth: int = 0, compiled: bool = True) -> dict[str, Any]:
-    """One macro step of length ds [m]; halves on Newton failure. ``compiled`` False: the
-    step itself (not its halves) skips :func:`solver.exchange.compiled_exchange` (known to
-    hand back)."""
+             depth: int = 0, compiled: bool = True, past2: tuple | None = None
+             ) -> dict[str, Any]:
+    """One macro step of length ds [m]; halves on Newton failure. ``past2`` = (q, h_v) of the
+    step before q_prev (the controlled exchange's quadratic q*). ``compiled`` False: the step
+    itself (not its halves) skips :func:`solver.exchange.compiled_exchange` (known to hand
+    back)."""
     model, cp, st = run.model, run.cp, run.sc.solver
     Va, Vb = float(track.speed(s_c)), float(track.speed(s_c + ds))
     h_v = ds / max(0.5 * (Va + Vb), 1e-6)
     s_n = s_c + ds
     fr = track_frames(track, s_n, model.arrays.x_off, Vb)
-    q_star = q if q_prev is None else q + (q - q_prev) * (h_v / h_prev)
+    q_star = _predict(run, q, q_prev, h_prev, past2, h_v)
     t_n = t + h_v
     u_star = cp.inputs(q_star, fr, t_n)
     saved = (stepper.q.copy(), stepper.qd.copy())
@@ -489,9 +506,10 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         run.halvings += 1
         try:
             half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t,
-                            depth + 1)
+                            depth + 1, past2=past2)
             return _advance(run, stepper, track, half["s"], ds / 2, half["q"], q, half["h_v"],
-                            half["y"], half["u"], half["t"], depth + 1)
+                            half["y"], half["u"], half["t"], depth + 1,
+                            past2=None if q_prev is None else (q_prev, h_prev))
         except ConvergenceError:  # a failed step leaves the stepper at its start
             stepper.q, stepper.qd = saved
             raise
@@ -549,7 +567,7 @@ def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
     t = 0.0
     run.record(t, s_c, q, diag, fr, y, u)
     qd = np.zeros(NQ)
-    q_prev, h_prev = None, None
+    q_prev, h_prev, past2 = None, None, None
     breaks = np.unique(np.concatenate([rig.t_yaw, rig.t_force, [rig.duration]]))
     status = "complete"
     while t < rig.duration - 1e-9:
@@ -561,7 +579,7 @@ def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
         nxt = breaks[breaks > t + 1e-9]
         t_n = min(t + h_v, float(nxt[0]) if nxt.size else rig.duration)
         h = t_n - t
-        q_star = q if q_prev is None else q + (q - q_prev) * (h / h_prev)
+        q_star = _predict(run, q, q_prev, h_prev, past2, h)
         fr = frames(t_n)
         u_star = cp.inputs(q_star, fr, t_n)
 
@@ -580,6 +598,7 @@ def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
             break
         a = run.alpha
         qd_new = (1.0 + a) * (q_new - q) / h - a * qd
+        past2 = None if q_prev is None else (q_prev, h_prev)
         q_prev, h_prev, qd_prev = q, h, qd
         q, y, t, qd = q_new, y_star, t_n, qd_new
         _, diag = model.residual(q, fr, F_AS=F_eff, k_AS=k_eff, q_n=q_prev, qd_n=qd_prev, h_v=h,

@@ -54,6 +54,7 @@ __all__ = ["BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "REDO_MAX", "CompiledMa
            "compiled_exchange", "exchange_kernel", "march_block"]
 
 REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
+QUAD_GROWTH = 1.5  # largest h_v / h_v,prev for the quadratic q* of the controlled exchange
 
 CONVERGED = 0  # info[0]: the step is solved
 FALLBACK = 1  # info[0]: a vehicle solve needs the Python path (full Newton, retry, halving)
@@ -193,20 +194,41 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     info[4] = h_air
 
 
+@njit(cache=True)
+def extrapolate_q(q, q_1, h_1, q_2, h_2, h, quadratic, out):
+    """q* at t_n + h [s] into ``out``: from q at t_n and q_1 at t_n - h_1 linearly, or, with
+    ``quadratic`` and q_2 at t_n - h_1 - h_2 (h_2 > 0), through all three (Newton's divided
+    differences). h_1 <= 0: no past, q* = q. The quadratic is taken only while the step does
+    not grow beyond QUAD_GROWTH h_1 (a curvature read from short steps says little about a
+    long one)."""
+    if h_1 <= 0.0:
+        out[:] = q
+    elif quadratic and h_2 > 0.0 and h <= QUAD_GROWTH * h_1:
+        for i in range(q.shape[0]):
+            d1 = (q[i] - q_1[i]) / h_1
+            d2 = (d1 - (q_1[i] - q_2[i]) / h_2) / (h_1 + h_2)
+            out[i] = q[i] + h * d1 + h * (h + h_1) * d2
+    else:
+        for i in range(q.shape[0]):
+            out[i] = q[i] + (q[i] - q_1[i]) * (h / h_1)
+
+
 DONE = 2  # march_block: the end of the track is reached
 BLOCK_END = 3  # march_block: n_max steps taken
 
 
 @njit(cache=True)
 def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp, V_const,
-                st, q, q_prev, qd, y, u, alpha, veh, newton, J, LU, piv, state, Jb, LUb, pivb,
+                st, q, q_prev, q_prev2, qd, y, u, alpha, veh, newton, J, LU, piv, state, Jb,
+                LUb, pivb,
                 stateb, air, air_method, inputs, vent, theta_vent, exchange, rows, row0, info):
     """Up to n_max macro steps of :func:`solver.cosim.run_track` in one call: step size, body
     frames, extrapolated q*, :func:`exchange_kernel` and the recorded row of each step, with
     the same operations as the Python loop (results bit-identical).
 
-    st = [t [s], s_c [m], h_prev [s], has_prev]; q, q_prev, qd (the stepper's rate), y, u are
-    the state, updated in place after each completed step; rows = the recording arrays (sc, q,
+    st = [t [s], s_c [m], h_prev [s], has_prev, h_prev2 [s] (0: none)]; q, q_prev, q_prev2
+    (the solutions of the last three steps, for :func:`extrapolate_q`), qd (the stepper's
+    rate), y, u are the state, updated in place after each completed step; rows = the recording arrays (sc, q,
     diag, d_A, theta, y, u, Rg, Ab), written from row0. Stops at the track end s1 [m] (info[1]
     = DONE), after n_max steps (BLOCK_END), or before a step the compiled exchange cannot take
     (FALLBACK; J, LU, piv, state are then as before that step, also kept in Jb .. stateb while
@@ -225,6 +247,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     diag = np.empty(rows[2].shape[1])
     y_out, u_out = np.empty(y.shape[0]), np.empty(u.shape[0])
     u_star = np.empty(u.shape[0])
+    q_star = np.empty(q.shape[0])
     ix = np.zeros(5)
     dA = np.empty(4)
     th = np.empty(4)
@@ -243,10 +266,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         h_v = ds / max(0.5 * (Va + Vb), 1e-6)
         s_n = s_c + ds
         body_frames(s_n, x_off, tab, G_c, length, O, A, kap, phi, s_b)
-        if st[3] != 0.0:
-            q_star = q + (q - q_prev) * (h_v / st[2])
-        else:
-            q_star = q.copy()
+        extrapolate_q(q, q_prev, st[2] if st[3] != 0.0 else 0.0, q_prev2, st[4], h_v,
+                      exchange[0], q_star)
         t_n = t + h_v
         vent_j = vent[0] if vent[0] >= 0 and t_n >= vent[1] - 1e-12 else -1
         _inputs_kernel(q_star, O, A, body, sg, lg, air[2], theta_0, dz_file, dz_new, vent_j,
@@ -272,6 +293,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         info[3] += ix[2]
         info[4] = max(info[4], ix[3])
         info[5] = ix[4]
+        q_prev2[:] = q_prev
+        st[4] = st[2] if st[3] != 0.0 else 0.0
         q_prev[:] = q
         q[:] = q_out
         qd[:] = qd_out
@@ -352,15 +375,17 @@ class CompiledMarch:
                        np.empty(1, np.int64))
         self.info = np.zeros(6)
 
-    def run_steps(self, n_max: int, q, q_prev, h_prev, y, u, t: float, s_c: float):
-        """Up to n_max steps from the given state; returns (status, q, q_prev, h_prev, y, u, t,
-        s_c) after the steps taken (status DONE, BLOCK_END or FALLBACK: the next step needs
-        the Python path)."""
+    def run_steps(self, n_max: int, q, q_prev, h_prev, past2, y, u, t: float, s_c: float):
+        """Up to n_max steps from the given state (past2 = (q_prev2, h_prev2) or None, the step
+        before q_prev); returns (status, q, q_prev, h_prev, past2, y, u, t, s_c) after the steps
+        taken (status DONE, BLOCK_END or FALLBACK: the next step needs the Python path)."""
         run, sp = self.run, self.stepper
         buf = run.buf
         buf.reserve(n_max)
-        st = np.array([t, s_c, 0.0 if h_prev is None else h_prev, 0.0 if q_prev is None else 1.0])
+        st = np.array([t, s_c, 0.0 if h_prev is None else h_prev, 0.0 if q_prev is None else 1.0,
+                       0.0 if past2 is None else past2[1]])
         qa, qpa, qda = q.copy(), (q if q_prev is None else q_prev).copy(), sp.qd.copy()
+        qp2 = (qpa if past2 is None else past2[0]).copy()
         ya, ua = y.copy(), u.copy()
         info = self.info
         info[:] = 0.0
@@ -372,7 +397,7 @@ class CompiledMarch:
             march_block(n_max, self.s1, run.model.arrays.x_off, run.sc.solver.h_v_max,
                         run.sc.solver.h_v_transition, self.track._tab,
                         self.track.contact_distance, self.track._length, self.track._speed_tab,
-                        self.V_const, st, qa, qpa, qda, ya, ua, run.alpha, run.vehicle_args,
+                        self.V_const, st, qa, qpa, qp2, qda, ya, ua, run.alpha, run.vehicle_args,
                         self.newton, sp._J, sp._LU, sp._piv, sp._state, *self.backup,
                         run.air_args, self.air_method, run.input_args, run.vent_args,
                         run.cp._theta_vent, run.exchange_args, rows, buf.n, info)
@@ -387,6 +412,7 @@ class CompiledMarch:
         run.max_defect = max(run.max_defect, float(info[4]))
         run.h_air = float(info[5])
         if n == 0:
-            return int(info[1]), q, q_prev, h_prev, y, u, t, s_c
+            return int(info[1]), q, q_prev, h_prev, past2, y, u, t, s_c
         sp.q, sp.qd = qa.copy(), qda.copy()
-        return int(info[1]), qa, qpa, float(st[2]), ya, ua, float(st[0]), float(st[1])
+        past2 = (qp2, float(st[4])) if st[4] > 0.0 else None
+        return int(info[1]), qa, qpa, float(st[2]), past2, ya, ua, float(st[0]), float(st[1])

@@ -85,3 +85,28 @@ def test_long_route_section_controlled_exchange_matches_strong_coupling():
     s = _run("long_route_20km.toml", **ov, **{"solver.coupling_iterations": 5})
     assert d.complete and s.complete and np.allclose(d["s"], s["s"])
     assert max(np.max(np.abs(d[n] - s[n])) for n in ORIFICES) <= 2e-3
+
+
+def test_q_star_is_exact_for_a_quadratic_motion_and_linear_where_the_step_grows():
+    # closed form: a quadratic in time is reproduced exactly by the three-point extrapolation
+    # on unequal steps; the linear one misses it by c h (h + h_1) (Newton's remainder)
+    from solver.exchange import QUAD_GROWTH, extrapolate_q
+
+    a, b, c = np.array([1.0, -2.0]), np.array([0.3, 0.7]), np.array([-4.0, 2.5])
+    path = lambda t: a + b * t + c * t * t  # noqa: E731
+    h_2, h_1, h = 0.31, 0.2, 0.27
+    q_2, q_1, q = path(-h_1 - h_2), path(-h_1), path(0.0)
+    out = np.empty(2)
+    extrapolate_q(q, q_1, h_1, q_2, h_2, h, True, out)
+    assert np.allclose(out, path(h), rtol=0.0, atol=1e-13)
+    extrapolate_q(q, q_1, h_1, q_2, h_2, h, False, out)  # the paper's linear q*
+    assert np.allclose(out, path(h) - c * h * (h + h_1), rtol=0.0, atol=1e-13)
+    lin = out.copy()
+    h_long = 1.01 * QUAD_GROWTH * h_1  # the step grows: back to the linear q*
+    extrapolate_q(q, q_1, h_1, q_2, h_2, h_long, True, out)
+    extrapolate_q(q, q_1, h_1, q_2, h_2, h_long, False, lin)
+    assert np.array_equal(out, lin)
+    extrapolate_q(q, q_1, h_1, q_2, 0.0, h, True, out)  # no third point yet
+    assert np.allclose(out, q + (q - q_1) * (h / h_1), rtol=0.0, atol=1e-15)
+    extrapolate_q(q, q_1, 0.0, q_2, 0.0, h, True, out)  # no past at all
+    assert np.array_equal(out, q)
