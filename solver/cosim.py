@@ -11,8 +11,10 @@ For the macro step t_n -> t_{n+1} = t_n + h_v:
 
 h_v is variable: ``h_v_max`` while every body runs on a constant-curvature element (tangent or
 circular curve) away from its ends, ``h_v_transition`` when any body is on a transition or
-within one long step of an element boundary; a step whose Newton solve fails is halved and
-retried down to ``h_v_min``. The air always integrates the same physical time whatever h_v.
+within one long step of an element boundary; a step whose Newton solve (modified Newton,
+reused Jacobian) fails is taken as two halves, down to ``h_v_min``, and only a step its halves
+cannot take is tried with the full Newton (Levenberg-Marquardt fallback). The air always
+integrates the same physical time whatever h_v.
 Rig scenarios (no travel) step in time on a bogie rotational-resistance rig: each bogie stands
 on a turntable that turns its rails, and so its wheelsets, with it about the bogie centre (front
 bogie +psi_b, rear -psi_b, as in a curve). The bogie and its wheelsets are held at zero lateral
@@ -303,7 +305,7 @@ def coupling_defect(cp: AirVehicleCoupling, y: np.ndarray, u_star: np.ndarray,
 
 
 def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
-                  u_star: np.ndarray, solve, inputs, closed: bool = False
+                  u_star: np.ndarray, solve, inputs, closed: bool = False, quick: bool = False
                   ) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
     """Air and vehicle over one macro step t -> t_n [s].
 
@@ -317,8 +319,11 @@ def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     part of a step), so the vehicle solve already sees most of the air's response to its
     deflection and one redo usually settles a step; the explicit exchange (and ``closed``, or
     a controlled step whose solve fails with the joint stiffness) keeps the paper's
-    closed-spring stiffness. Returns (q, extra, y at t_n, inputs of q)."""
+    closed-spring stiffness. ``quick``: no closed-spring retry (the compiled exchange's
+    attempt). Returns (q, extra, y at t_n, inputs of q)."""
     controlled = run.sc.solver.exchange == "controlled"
+    if quick:
+        return _exchange(run, y, t, t_n, u, u_star, solve, inputs, closed or not controlled)
     if controlled and not closed:
         try:
             return _exchange(run, y, t, t_n, u, u_star, solve, inputs, False)
@@ -463,10 +468,13 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
              q: np.ndarray, q_prev, h_prev, y: np.ndarray, u: np.ndarray, t: float,
              depth: int = 0, compiled: bool = True, past2: tuple | None = None
              ) -> dict[str, Any]:
-    """One macro step of length ds [m]; halves on Newton failure. ``past2`` = (q, h_v) of the
-    step before q_prev (the controlled exchange's quadratic q*). ``compiled`` False: the step
-    itself (not its halves) skips :func:`solver.exchange.compiled_exchange` (known to hand
-    back)."""
+    """One macro step of length ds [m]. First the quick attempt: the exchange with the
+    modified Newton only (:func:`solver.exchange.compiled_exchange`, or its Python twin); if
+    it fails, two half steps (each tried the same way) down to ``h_v_min``, and only when the
+    halves fail too the full Newton with Levenberg-Marquardt fallback at this size.
+    ``past2`` = (q, h_v) of the step before q_prev (the controlled exchange's quadratic q*).
+    ``compiled`` False: the quick attempt of the step itself (not of its halves) is known to
+    fail (the compiled march handed the step back)."""
     model, cp, st = run.model, run.cp, run.sc.solver
     Va, Vb = float(track.speed(s_c)), float(track.speed(s_c + ds))
     h_v = ds / max(0.5 * (Va + Vb), 1e-6)
@@ -479,6 +487,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
     where = f"s = {s_n:.3f} m, t = {t_n:.3f} s"
 
     last: list[np.ndarray] = []
+    full = [True]  # False: the quick attempt (modified Newton only, no closed-spring retry)
 
     def solve(F_eff: np.ndarray, k_eff: np.ndarray):
         stepper.q, stepper.qd = saved[0].copy(), saved[1].copy()
@@ -486,23 +495,36 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
             # a redo starts Newton from the previous iterate: with backward differences the
             # old rate only sets the predictor q_n + h_v qd_n, not the equations
             stepper.qd = (last[-1] - saved[0]) / h_v
-        q_it, diag, res = stepper.step(fr, h_v, where=where, F_AS=F_eff, k_AS=k_eff)
+        q_it, diag, res = stepper.step(fr, h_v, where=where, F_AS=F_eff, k_AS=k_eff,
+                                       full=full[0])
         run.newton_its += res.iterations
         last.append(q_it)
         return q_it, diag
 
-    try:
-        fast = (compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star) if compiled
-                else None)
-        if fast is not None:
-            q_new, diag, y_star, u_new = fast
-        else:
-            q_new, diag, y_star, u_new = exchange_step(run, y, t, t_n, u, u_star, solve,
-                                                       lambda x: cp.inputs(x, fr, t_n))
-    except ConvergenceError:
-        stepper.q, stepper.qd = saved
-        if h_v / 2 < st.h_v_min or depth >= 8:
-            raise
+    def exchange(quick: bool):
+        full[0] = not quick
+        last.clear()
+        return exchange_step(run, y, t, t_n, u, u_star, solve, lambda x: cp.inputs(x, fr, t_n),
+                             quick=quick)
+
+    out = None
+    if compiled:
+        out = compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star)
+        if out is False:  # the compiled attempt failed
+            out = None
+        elif out is None:
+            # no compiled path: the Python twin of its attempt, undone if it fails
+            keep = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(),
+                    stepper._state.copy(), run.newton_its, run.redos, run.max_defect, run.h_air)
+            try:
+                out = exchange(True)
+            except ConvergenceError:
+                stepper._J[:], stepper._LU[:], stepper._piv[:], stepper._state[:] = keep[:4]
+                run.newton_its, run.redos, run.max_defect, run.h_air = keep[4:]
+                stepper.q, stepper.qd = saved
+    if out is None and h_v / 2 >= st.h_v_min and depth < 8:
+        # follow the equilibrium in two half steps: near the contact table's arc joins that
+        # keeps to the branch the vehicle is on, where a long Newton path may end on another
         run.halvings += 1
         try:
             half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t,
@@ -512,7 +534,13 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
                             past2=None if q_prev is None else (q_prev, h_prev))
         except ConvergenceError:  # a failed step leaves the stepper at its start
             stepper.q, stepper.qd = saved
+    if out is None:
+        try:
+            out = exchange(False)
+        except ConvergenceError:
+            stepper.q, stepper.qd = saved
             raise
+    q_new, diag, y_star, u_new = out
     run.steps += 1
     return {"q": q_new, "y": y_star, "u": u_new, "t": t + h_v, "s": s_n, "fr": fr,
             "diag": diag, "h_v": h_v}

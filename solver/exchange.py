@@ -326,11 +326,12 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
 # -- Python drivers ---------------------------------------------------------------------------
 def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y: np.ndarray,
                       t: float, t_n: float, h_v: float, u: np.ndarray, u_star: np.ndarray
-                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """:func:`solver.cosim.exchange_step` of a track step in one compiled call
-    (:func:`exchange_kernel`): (q, diag, y at t_n, inputs of q), or None when the step needs
-    the Python path (full Newton, closed-spring retry, halving; the stepper's Jacobian is then
-    restored)."""
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | bool | None:
+    """The quick attempt of a track step (:func:`solver.cosim.exchange_step` with the modified
+    Newton only, no closed-spring retry) in one compiled call (:func:`exchange_kernel`):
+    (q, diag, y at t_n, inputs of q); False when it fails (the step needs a halving or the
+    full Newton; the stepper's Jacobian is then restored); None when it cannot run (no
+    Jacobian yet)."""
     if stepper._J is None:
         return None
     saved = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(), stepper._state.copy())
@@ -353,7 +354,7 @@ def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y:
         info[0] = FALLBACK
     if info[0] != CONVERGED:
         stepper._J[:], stepper._LU[:], stepper._piv[:], stepper._state[:] = saved
-        return None
+        return False
     stepper.q, stepper.qd = q_out, qd_out
     run.newton_its += int(info[1])
     run.redos += int(info[2])

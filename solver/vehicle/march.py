@@ -135,14 +135,16 @@ class QuasiStaticStepper:
                                  "(allowed: residual, natural)")
 
     def step(self, frames: BodyFrames, h_v: float, *, where: str = "",
-             F_AS: np.ndarray | None = None, k_AS: np.ndarray | None = None
-             ) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
+             F_AS: np.ndarray | None = None, k_AS: np.ndarray | None = None,
+             full: bool = True) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
         """Solve the next state over h_v [s] in ``frames``; returns (q, diag, Newton result).
 
         The compiled modified Newton (:func:`modified_newton.newton_kernel`) runs first; if it
         fails, the full Newton with Levenberg-Marquardt fallback (compiled twin of the Python
         one, fresh Jacobians) retries from the same start and gives up after :data:`_STALL`
         iterations without progress; then a ConvergenceError names the worst equation.
+        ``full`` False: no full Newton (a ConvergenceError when the modified one fails; the
+        Jacobian it leaves is the caller's to restore).
         """
         m, a = self.model, self.alpha
         kw = {"F_AS": F_AS, "k_AS": k_AS}
@@ -174,6 +176,9 @@ class QuasiStaticStepper:
         if info[0] == 1.0:
             res = NewtonResult(q_new, True, int(info[1]), int(info[2]), float(info[3]),
                                int(info[4]), None)
+        elif not full:
+            raise ConvergenceError(f"modified Newton did not converge"
+                                   f"{(' at ' + where) if where else ''}")
         else:
             self._state[0] = 0
             # the compiled twin of ``m.solve(frames, q_pred, J0=None, tol_x=1e-7, ...)``

@@ -160,7 +160,8 @@ def test_ui_browser_bad_values_are_refused_visibly(env):
     _type(radius, "300", c.radius, "300")  # good again: committed, Run on change starts a run
     radius.press("Enter")
     _wait(lambda: len(fake.calls) > n_calls and not app.worker.busy, what="the run after fixing")
-    _wait(lambda: _key_figures_text(page) != figures, what="its key figures")
+    # while a run is going the figures are replaced by its progress (""): wait for the new ones
+    _wait(lambda: _key_figures_text(page) not in (figures, ""), what="its key figures")
     good, figures, n_calls = app.solution, _key_figures_text(page), len(fake.calls)
     cant.fill("300")
     cant.press("Enter")
