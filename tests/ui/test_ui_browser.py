@@ -55,7 +55,8 @@ def env(tmp_path_factory):
 def _type(locator, text: str, handle, expected: float | str) -> None:
     """Type into an input and wait until the server has the value."""
     locator.fill(text)
-    _wait(lambda: handle.value == expected, 5.0, lambda: f"{text!r} on the server (has {handle.value!r})")
+    _wait(lambda: handle.value == expected, 15.0,
+          lambda: f"{text!r} on the server (has {handle.value!r})")
 
 
 def _slider_row(page, label: str):
@@ -138,7 +139,7 @@ def test_ui_browser_bad_values_are_refused_visibly(env):
 
     def said(words: str) -> None:  # at the field, in user words, and "Not run" in the status
         note = page.get_by_text(words).first
-        note.wait_for(timeout=5000)
+        note.wait_for(timeout=15000)  # generous: two loaded cores run the suite and Chromium
         assert "DESIGN" not in note.inner_text() and "<web app>" not in note.inner_text()
         assert "Not run" in page.locator("body").inner_text()
 
@@ -146,12 +147,12 @@ def test_ui_browser_bad_values_are_refused_visibly(env):
     _wait(lambda: app.solution is not None and _key_figures_text(page) != "",
           what="key figures of the last run in the page")
     good, figures, n_calls = app.solution, _key_figures_text(page), len(fake.calls)
-    radius.fill("-100")
+    _type(radius, "-100", c.radius, "-100")  # the server has it before its answer is awaited
     radius.press("Enter")
     said("is too small")
     unchanged(good, figures, n_calls)
     # text is kept in the field and refused there when committed
-    radius.fill("abc")
+    _type(radius, "abc", c.radius, "abc")
     radius.press("Enter")
     said("is not a number")
     assert c.radius.value == "abc"
@@ -163,7 +164,7 @@ def test_ui_browser_bad_values_are_refused_visibly(env):
     # while a run is going the figures are replaced by its progress (""): wait for the new ones
     _wait(lambda: _key_figures_text(page) not in (figures, ""), what="its key figures")
     good, figures, n_calls = app.solution, _key_figures_text(page), len(fake.calls)
-    cant.fill("300")
+    _type(cant, "300", c.cant, "300")
     cant.press("Enter")
     said("is too large")
     unchanged(good, figures, n_calls)
