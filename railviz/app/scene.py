@@ -222,20 +222,23 @@ class VehicleScene:
                         wxyz=(np.sqrt(0.5), np.sqrt(0.5), 0.0, 0.0), cast_shadow=False,
                         receive_shadow=False, radial_segments=20)
         self._label = self.server.scene.add_label(
-            "/vehicle/carbody/exaggeration", self.exaggeration_text(), position=(0.0, 0.0, 2.4),
-            font_screen_scale=0.9)
+            "/vehicle/carbody/exaggeration", self.exaggeration_text(short=True),
+            position=(0.0, 0.0, 2.4), font_screen_scale=0.9)
 
-    def exaggeration_text(self) -> str:
-        """What the 3-D view states about its scale."""
+    def exaggeration_text(self, short: bool = False) -> str:
+        """What the 3-D view states about its scale (``short``: the label over the carbody,
+        which must fit a narrow view; the panel's status line says it in full)."""
         k = self.exaggeration
-        return "true scale" if k == 1.0 else f"motions x{k:g} (displacements and rotations)"
+        if k == 1.0:
+            return "true scale"
+        return f"motions x{k:g}" if short else f"motions x{k:g} (displacements and rotations)"
 
     def set_view(self, exaggeration: float | None = None, wheel_mode: str | None = None) -> None:
         """Change the exaggeration factor or the wheel colouring and redraw the last row."""
         if exaggeration is not None:
             self.exaggeration = float(exaggeration)
             if self._label is not None:
-                self._label.text = self.exaggeration_text()
+                self._label.text = self.exaggeration_text(short=True)
         if wheel_mode is not None and wheel_mode in WHEEL_MODES:
             self.wheel_mode = wheel_mode
         if self._last is not None:
