@@ -13,8 +13,9 @@ h_v is variable: ``h_v_max`` while every body runs on a constant-curvature eleme
 circular curve) away from its ends, ``h_v_transition`` when any body is on a transition or
 within one long step of an element boundary; a step whose Newton solve (modified Newton,
 reused Jacobian) fails is taken as two halves, down to ``h_v_min``, and only a step its halves
-cannot take is tried with the full Newton (Levenberg-Marquardt fallback). The air always
-integrates the same physical time whatever h_v.
+cannot take is tried with the full Newton (Levenberg-Marquardt fallback; with the paper's
+rates the full Newton comes first, then the halves). The air always integrates the same
+physical time whatever h_v.
 Rig scenarios (no travel) step in time on a bogie rotational-resistance rig: each bogie stands
 on a turntable that turns its rails, and so its wheelsets, with it about the bogie centre (front
 bogie +psi_b, rear -psi_b, as in a curve). The bogie and its wheelsets are held at zero lateral
@@ -450,10 +451,9 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
                            compiled=block is None, past2=past2)
         except ConvergenceError as err:  # walk the failed step again to name a wheel lift
             status = locate_stop(err, _advance, run, stepper, track, ds,
-                                 (s_c, q, q_prev, h_prev, y, u, t))
+                                 (s_c, q, q_prev, h_prev, y, u, t, past2))
             break
-        past2 = None if q_prev is None else (q_prev, h_prev)
-        q_prev, h_prev = q, out["h_v"]
+        q_prev, h_prev, past2 = out["past"]
         q, y, u, t, s_c, fr, diag = (out[k] for k in ("q", "y", "u", "t", "s", "fr", "diag"))
         run.record(t, s_c, q, diag, fr, y, u)
         if len(run.buf) % BLOCK == 0:
@@ -470,11 +470,13 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
              ) -> dict[str, Any]:
     """One macro step of length ds [m]. First the quick attempt: the exchange with the
     modified Newton only (:func:`solver.exchange.compiled_exchange`, or its Python twin); if
-    it fails, two half steps (each tried the same way) down to ``h_v_min``, and only when the
-    halves fail too the full Newton with Levenberg-Marquardt fallback at this size.
+    it fails, with backward rates two half steps (each tried the same way) down to
+    ``h_v_min``, and only when the halves fail too the full Newton with Levenberg-Marquardt
+    fallback at this size (with the paper's rates the full Newton first, then the halves).
     ``past2`` = (q, h_v) of the step before q_prev (the controlled exchange's quadratic q*).
     ``compiled`` False: the quick attempt of the step itself (not of its halves) is known to
-    fail (the compiled march handed the step back)."""
+    fail (the compiled march handed the step back). The result's ``past`` = (q_prev, h_prev,
+    past2) for the next step: after halves, those of the last half."""
     model, cp, st = run.model, run.cp, run.sc.solver
     Va, Vb = float(track.speed(s_c)), float(track.speed(s_c + ds))
     h_v = ds / max(0.5 * (Va + Vb), 1e-6)
@@ -507,12 +509,26 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         return exchange_step(run, y, t, t_n, u, u_star, solve, lambda x: cp.inputs(x, fr, t_n),
                              quick=quick)
 
+    def halves():
+        run.halvings += 1
+        half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t,
+                        depth + 1, past2=past2)
+        return _advance(run, stepper, track, half["s"], ds / 2, half["q"], *half["past"][:2],
+                        half["y"], half["u"], half["t"], depth + 1, past2=half["past"][2])
+
+    can_halve = h_v / 2 >= st.h_v_min and depth < 8
+    # with backward rates a failed quick attempt is followed by the halves (near the contact
+    # table's arc joins they keep to the branch the vehicle is on, where a long Newton path
+    # may end on another one), then the full Newton; with the paper's rates, whose ringing
+    # fails the quick attempt in a third of the steps, the full Newton comes first
+    halves_first = run.alpha == 0.0
     out = None
+    quick_failed = not compiled
     if compiled:
         out = compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star)
         if out is False:  # the compiled attempt failed
-            out = None
-        elif out is None:
+            out, quick_failed = None, True
+        elif out is None and stepper._J is not None:
             # no compiled path: the Python twin of its attempt, undone if it fails
             keep = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(),
                     stepper._state.copy(), run.newton_its, run.redos, run.max_defect, run.h_air)
@@ -522,16 +538,10 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
                 stepper._J[:], stepper._LU[:], stepper._piv[:], stepper._state[:] = keep[:4]
                 run.newton_its, run.redos, run.max_defect, run.h_air = keep[4:]
                 stepper.q, stepper.qd = saved
-    if out is None and h_v / 2 >= st.h_v_min and depth < 8:
-        # follow the equilibrium in two half steps: near the contact table's arc joins that
-        # keeps to the branch the vehicle is on, where a long Newton path may end on another
-        run.halvings += 1
+                quick_failed = True
+    if out is None and quick_failed and halves_first and can_halve:
         try:
-            half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t,
-                            depth + 1, past2=past2)
-            return _advance(run, stepper, track, half["s"], ds / 2, half["q"], q, half["h_v"],
-                            half["y"], half["u"], half["t"], depth + 1,
-                            past2=None if q_prev is None else (q_prev, h_prev))
+            return halves()
         except ConvergenceError:  # a failed step leaves the stepper at its start
             stepper.q, stepper.qd = saved
     if out is None:
@@ -539,11 +549,19 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
             out = exchange(False)
         except ConvergenceError:
             stepper.q, stepper.qd = saved
-            raise
+            if (halves_first and quick_failed) or not can_halve:
+                raise  # the halves were tried (or cannot be)
+            try:
+                return halves()
+            except ConvergenceError:
+                stepper.q, stepper.qd = saved
+                raise
     q_new, diag, y_star, u_new = out
     run.steps += 1
+    # past: (q_prev, h_prev, past2) as seen from the end of this step, for its successor
     return {"q": q_new, "y": y_star, "u": u_new, "t": t + h_v, "s": s_n, "fr": fr,
-            "diag": diag, "h_v": h_v}
+            "diag": diag, "h_v": h_v,
+            "past": (q, h_v, None if q_prev is None else (q_prev, h_prev))}
 
 
 # -- rig runs ---------------------------------------------------------------------------------

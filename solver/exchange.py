@@ -54,7 +54,7 @@ __all__ = ["BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "REDO_MAX", "CompiledMa
            "compiled_exchange", "exchange_kernel", "march_block"]
 
 REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
-QUAD_GROWTH = 1.5  # largest h_v / h_v,prev for the quadratic q* of the controlled exchange
+QUAD_GROWTH = 1.5  # largest growth of h_v from step to step for the quadratic q*
 
 CONVERGED = 0  # info[0]: the step is solved
 FALLBACK = 1  # info[0]: a vehicle solve needs the Python path (full Newton, retry, halving)
@@ -198,12 +198,13 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
 def extrapolate_q(q, q_1, h_1, q_2, h_2, h, quadratic, out):
     """q* at t_n + h [s] into ``out``: from q at t_n and q_1 at t_n - h_1 linearly, or, with
     ``quadratic`` and q_2 at t_n - h_1 - h_2 (h_2 > 0), through all three (Newton's divided
-    differences). h_1 <= 0: no past, q* = q. The quadratic is taken only while the step does
-    not grow beyond QUAD_GROWTH h_1 (a curvature read from short steps says little about a
-    long one)."""
+    differences). h_1 <= 0: no past, q* = q. The quadratic is taken only while no step grows
+    beyond QUAD_GROWTH times the one before (h <= QUAD_GROWTH h_1, h_1 <= QUAD_GROWTH h_2: a
+    curvature read from short steps says little about a long one, and the weight of q_2
+    grows as h_2 shrinks)."""
     if h_1 <= 0.0:
         out[:] = q
-    elif quadratic and h_2 > 0.0 and h <= QUAD_GROWTH * h_1:
+    elif quadratic and h_2 > 0.0 and h <= QUAD_GROWTH * h_1 and h_1 <= QUAD_GROWTH * h_2:
         for i in range(q.shape[0]):
             d1 = (q[i] - q_1[i]) / h_1
             d2 = (d1 - (q_1[i] - q_2[i]) / h_2) / (h_1 + h_2)

@@ -124,13 +124,13 @@ def locate_stop(err: ConvergenceError, advance: Callable[..., dict[str, Any]], r
                 stepper: Any, track: Any, ds: float, state: tuple) -> str:
     """Status text of a track run stopped by ``err``; names a wheel lift when there is one.
 
-    ``state`` = (s, q, q_prev, h_prev, y, u, t) is the last solved step, ``ds`` [m] the step
+    ``state`` = (s, q, q_prev, h_prev, y, u, t, past2) is the last solved step, ``ds`` [m] the step
     that failed. That step is walked again in PROBE_STEPS sub-steps (``advance`` without
     halving), each recorded in ``run``; a failed sub-step is halved up to PROBE_HALVINGS times
     (near the limit the equilibrium may exist a little further), then the walk ends and
     :func:`wheel_lift` judges the rows recorded since the last solved step.
     """
-    s, q, q_prev, h_prev, y, u, t = state
+    s, q, q_prev, h_prev, y, u, t, past2 = state
     d = ds / PROBE_STEPS
     d_min = ds / PROBE_STEPS / 2**PROBE_HALVINGS
     s_end = s + ds
@@ -139,14 +139,14 @@ def locate_stop(err: ConvergenceError, advance: Callable[..., dict[str, Any]], r
     while s < s_end - 1e-9:
         try:
             out = advance(run, stepper, track, s, min(d, s_end - s), q, q_prev, h_prev, y, u,
-                          t, depth=99)
+                          t, depth=99, past2=past2)
         except ConvergenceError as exc:
             cause = exc
             if d / 2 < d_min:
                 break
             d /= 2  # closer to the limit: the equilibrium may still exist a little further
             continue
-        q_prev, h_prev = q, out["h_v"]
+        q_prev, h_prev, past2 = out["past"]
         q, y, u, t, s = out["q"], out["y"], out["u"], out["t"], out["s"]
         run.record(t, s, q, out["diag"], out["fr"], y, u)
     n = len(run.buf)

@@ -46,8 +46,9 @@ from .steady import _FD_STEP, _MAX_STEP, _TOL_X, ACCEPT_F, QuasiStaticModel, ste
 __all__ = ["QuasiStaticStepper", "RouteResult", "channels_from_arrays", "march_route"]
 
 #: iterations in a row without max |R| falling below 0.9 of its best after which the stepper's
-#: full Newton gives up (the caller halves the step): stalled at an arc boundary of the contact
-#: table it does not recover; on the 20 km route 16 loses none of the 144 successes (12: 2)
+#: full Newton gives up: stalled at an arc boundary of the contact table it does not recover.
+#: Chosen when the full Newton came before the halving of a step (then on the 20 km route 16
+#: lost none of its 144 successes, 12 lost 2); with backward rates the halves now come first
 _STALL = 16
 #: default damping of the stepper's modified Newton (see QuasiStaticStepper): Deuflhard's
 #: natural monotonicity test, blind to the scaling of the stiff contact equations; at the arc
