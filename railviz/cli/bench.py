@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import subprocess
 import sys
 import tempfile
@@ -129,11 +130,14 @@ def run_json(args: argparse.Namespace) -> int:
             res["rss_growth_x4_mb"] = r4["rss_peak_mb"] - r1["rss_peak_mb"]
             res["solution_growth_x4_mb"] = r4["solution_mb"] - r1["solution_mb"]
     curve = SAMPLES / "single_curve_r160.toml"
-    times = {}
-    for ex in ("explicit", "controlled"):
-        sc = load_scenario(curve, **{"solver.exchange": ex})
+    scs = {ex: load_scenario(curve, **{"solver.exchange": ex}) for ex in ("explicit", "controlled")}
+    for sc in scs.values():
         simulate(sc)
-        times[ex] = _time_cpu(lambda sc=sc: simulate(sc), repeat)[:2]
+    times = {ex: (math.inf, math.inf) for ex in scs}
+    for _ in range(max(repeat, 5)):  # interleaved: a slow spell of a shared machine hits both
+        for ex, sc in scs.items():
+            wall, cpu, _ = _time_cpu(lambda sc=sc: simulate(sc), 1)
+            times[ex] = (min(times[ex][0], wall), min(times[ex][1], cpu))
     res["controlled_s"], res["explicit_s"] = times["controlled"][0], times["explicit"][0]
     res["controlled_over_explicit"] = times["controlled"][0] / times["explicit"][0]
     res["controlled_over_explicit_cpu"] = times["controlled"][1] / times["explicit"][1]
