@@ -510,11 +510,17 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
                              quick=quick)
 
     def halves():
+        counts = (run.steps, run.halvings)  # kept only if both halves are taken
         run.halvings += 1
-        half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t,
-                        depth + 1, past2=past2)
-        return _advance(run, stepper, track, half["s"], ds / 2, half["q"], *half["past"][:2],
-                        half["y"], half["u"], half["t"], depth + 1, past2=half["past"][2])
+        try:
+            half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t,
+                            depth + 1, past2=past2)
+            return _advance(run, stepper, track, half["s"], ds / 2, half["q"],
+                            *half["past"][:2], half["y"], half["u"], half["t"], depth + 1,
+                            past2=half["past"][2])
+        except ConvergenceError:
+            run.steps, run.halvings = counts
+            raise
 
     can_halve = h_v / 2 >= st.h_v_min and depth < 8
     # with backward rates a failed quick attempt is followed by the halves (near the contact

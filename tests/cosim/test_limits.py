@@ -37,6 +37,15 @@ def test_wheel_lift_stops_the_run_and_is_named(lifted):
     assert 0.95 < u <= 1.0
 
 
+def test_step_counts_leave_out_the_halves_of_a_step_that_failed(lifted):
+    # every recorded row after the first is one step, or two halves counted as two steps and
+    # one halving; the halves of the failed step (and their halvings) are not counted
+    whole = simulate(load_scenario(R160))
+    for sol in (whole, lifted):
+        assert sol.meta["steps"] == len(sol) - 1 + sol.meta["halvings"]
+    assert lifted.meta["halvings"] < 5
+
+
 def test_wheel_lift_exceeds_every_limit_with_no_nan_or_null(lifted):
     doc = summary_document(lifted, load_scenario(R160, **{"track.speed_kmh": 200.0}))
     lim = doc["limits"]
