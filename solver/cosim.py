@@ -518,8 +518,9 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
             return _advance(run, stepper, track, half["s"], ds / 2, half["q"],
                             *half["past"][:2], half["y"], half["u"], half["t"], depth + 1,
                             past2=half["past"][2])
-        except ConvergenceError:
+        except ConvergenceError:  # a failed step leaves the stepper at its start
             run.steps, run.halvings = counts
+            stepper.q, stepper.qd = saved
             raise
 
     can_halve = h_v / 2 >= st.h_v_min and depth < 8
@@ -545,29 +546,25 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
                 run.newton_its, run.redos, run.max_defect, run.h_air = keep[4:]
                 stepper.q, stepper.qd = saved
                 quick_failed = True
-    if out is None and quick_failed and halves_first and can_halve:
+    halved = out is None and quick_failed and halves_first and can_halve
+    if halved:
         try:
             return halves()
-        except ConvergenceError:  # a failed step leaves the stepper at its start
-            stepper.q, stepper.qd = saved
+        except ConvergenceError:
+            pass
     if out is None:
         try:
             out = exchange(False)
         except ConvergenceError:
             stepper.q, stepper.qd = saved
-            if (halves_first and quick_failed) or not can_halve:
+            if halved or not can_halve:
                 raise  # the halves were tried (or cannot be)
-            try:
-                return halves()
-            except ConvergenceError:
-                stepper.q, stepper.qd = saved
-                raise
+            return halves()
     q_new, diag, y_star, u_new = out
     run.steps += 1
     # past: (q_prev, h_prev, past2) as seen from the end of this step, for its successor
     return {"q": q_new, "y": y_star, "u": u_new, "t": t + h_v, "s": s_n, "fr": fr,
-            "diag": diag, "h_v": h_v,
-            "past": (q, h_v, None if q_prev is None else (q_prev, h_prev))}
+            "diag": diag, "past": (q, h_v, None if q_prev is None else (q_prev, h_prev))}
 
 
 # -- rig runs ---------------------------------------------------------------------------------

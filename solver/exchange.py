@@ -227,14 +227,15 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     frames, extrapolated q*, :func:`exchange_kernel` and the recorded row of each step, with
     the same operations as the Python loop (results bit-identical).
 
-    st = [t [s], s_c [m], h_prev [s], has_prev, h_prev2 [s] (0: none)]; q, q_prev, q_prev2
+    st = [t [s], s_c [m], h_prev [s], h_prev2 [s]] (a step of 0: none yet); q, q_prev, q_prev2
     (the solutions of the last three steps, for :func:`extrapolate_q`), qd (the stepper's
-    rate), y, u are the state, updated in place after each completed step; rows = the recording arrays (sc, q,
-    diag, d_A, theta, y, u, Rg, Ab), written from row0. Stops at the track end s1 [m] (info[1]
-    = DONE), after n_max steps (BLOCK_END), or before a step the compiled exchange cannot take
-    (FALLBACK; J, LU, piv, state are then as before that step, also kept in Jb .. stateb while
-    a step runs). info = [steps done, status, Newton iterations, redos, largest coupling
-    defect [kg/s], last step of the adaptive air integrator [s]] (accumulated)."""
+    rate), y, u are the state, updated in place after each completed step; rows = the
+    recording arrays (sc, q, diag, d_A, theta, y, u, Rg, Ab), written from row0. Stops at the
+    track end s1 [m] (info[1] = DONE), after n_max steps (BLOCK_END), or before a step the
+    compiled exchange cannot take (FALLBACK; J, LU, piv, state are then as before that step,
+    also kept in Jb .. stateb while a step runs). info = [steps done, status, Newton
+    iterations, redos, largest coupling defect [kg/s], last step of the adaptive air
+    integrator [s]] (accumulated)."""
     body = veh[0]
     h_a, stiff, rtol, atol = air_method
     sg, lg, theta_0, dz_file, dz_new = inputs
@@ -267,8 +268,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         h_v = ds / max(0.5 * (Va + Vb), 1e-6)
         s_n = s_c + ds
         body_frames(s_n, x_off, tab, G_c, length, O, A, kap, phi, s_b)
-        extrapolate_q(q, q_prev, st[2] if st[3] != 0.0 else 0.0, q_prev2, st[4], h_v,
-                      exchange[0], q_star)
+        extrapolate_q(q, q_prev, st[2], q_prev2, st[3], h_v, exchange[0], q_star)
         t_n = t + h_v
         vent_j = vent[0] if vent[0] >= 0 and t_n >= vent[1] - 1e-12 else -1
         _inputs_kernel(q_star, O, A, body, sg, lg, air[2], theta_0, dz_file, dz_new, vent_j,
@@ -295,7 +295,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         info[4] = max(info[4], ix[3])
         info[5] = ix[4]
         q_prev2[:] = q_prev
-        st[4] = st[2] if st[3] != 0.0 else 0.0
+        st[3] = st[2]
         q_prev[:] = q
         q[:] = q_out
         qd[:] = qd_out
@@ -304,7 +304,6 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         st[0] = t + h_v
         st[1] = s_n
         st[2] = h_v
-        st[3] = 1.0
         # the recorded row (solver.cosim._Run.record)
         r = row0 + int(info[0])
         rows[0][r, 0] = st[0]
@@ -384,7 +383,7 @@ class CompiledMarch:
         run, sp = self.run, self.stepper
         buf = run.buf
         buf.reserve(n_max)
-        st = np.array([t, s_c, 0.0 if h_prev is None else h_prev, 0.0 if q_prev is None else 1.0,
+        st = np.array([t, s_c, 0.0 if h_prev is None else h_prev,
                        0.0 if past2 is None else past2[1]])
         qa, qpa, qda = q.copy(), (q if q_prev is None else q_prev).copy(), sp.qd.copy()
         qp2 = (qpa if past2 is None else past2[0]).copy()
@@ -416,5 +415,5 @@ class CompiledMarch:
         if n == 0:
             return int(info[1]), q, q_prev, h_prev, past2, y, u, t, s_c
         sp.q, sp.qd = qa.copy(), qda.copy()
-        past2 = (qp2, float(st[4])) if st[4] > 0.0 else None
+        past2 = (qp2, float(st[3])) if st[3] > 0.0 else None
         return int(info[1]), qa, qpa, float(st[2]), past2, ya, ua, float(st[0]), float(st[1])
