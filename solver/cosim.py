@@ -9,28 +9,32 @@ For the macro step t_n -> t_{n+1} = t_n + h_v:
 3. solve the vehicle equations at t_{n+1} by Newton-Raphson with the air-spring forces of the
    air state p* at t_{n+1}, linearised about the deflections of q*.
 
-h_v is variable: ``h_v_max`` while every body runs on a constant-curvature element (tangent or
-circular curve) away from its ends, ``h_v_transition`` when any body is on a transition or
-within one long step of an element boundary; a step whose Newton solve (modified Newton,
-reused Jacobian) fails is taken as two halves, down to ``h_v_min``, and only a step its halves
-cannot take is tried with the full Newton (Levenberg-Marquardt fallback; with the paper's
-rates the full Newton comes first, then the halves). The air always integrates the same
-physical time whatever h_v.
-Rig scenarios (no travel) step in time on a bogie rotational-resistance rig: each bogie stands
-on a turntable that turns its rails, and so its wheelsets, with it about the bogie centre (front
-bogie +psi_b, rear -psi_b, as in a curve). The bogie and its wheelsets are held at zero lateral
-displacement and yaw relative to their turned rails (creep forces off), so the primary
-suspension is not sheared; the carbody is free and the bogie yaw relative to it (psi_b) comes
-out of the turned frames.
+h_v is variable. The zone step is ``h_v_max`` while every body runs on a constant-curvature
+element (tangent or circular curve) away from its ends, ``h_v_transition`` when any body is on
+a transition or within one long step of an element boundary. The step control
+(``solver.step_tol``, :func:`solver.exchange.step_control`) takes the zone step / 2^level: a
+step whose estimated local error of a wheelset's lateral displacement
+(:func:`solver.exchange.lateral_error`) exceeds the tolerance is taken again at half the size,
+and the size doubles back where the error allows. Where the wheelsets re-centre at the ends of
+curves they swing across the profiles' arc joins within a few metres, faster than the zone
+step resolves. A step whose Newton solve (modified Newton, reused Jacobian) fails is taken as
+two halves, down to ``h_v_min``, and only a step its halves cannot take is tried with the full
+Newton (Levenberg-Marquardt fallback; with the paper's rates the full Newton comes first, then
+the halves). The air always integrates the same physical time whatever h_v. Rig scenarios
+(no travel) are :mod:`solver.rig_cosim`.
 
 With ``solver.exchange = "controlled"`` (default) step 3 is followed by a check of the coupling
 defect (:func:`coupling_defect`); above ``solver.exchange_tol`` steps 2-3 are redone with the
 inputs of the solved q (Aitken-relaxed), see :func:`exchange_step`.
 
-Vehicle rates follow q_dot = (1 + alpha)(q - q_n)/h_v - alpha q_dot_n: alpha = 1
-(``solver.rates = "paper"``) is the paper's eq. (12); the default alpha = 0 (backward
-differences) is L-stable, because eq. (12) rings undamped on the stiff creep-damped modes (see
-solver.vehicle.steady.march_route).
+Vehicle rates follow q_dot = (1 + alpha)(q - q_n)/h_v - alpha q_dot_n
+(:func:`solver.exchange.rate_weight`). The default ``solver.rates = "bdf2"`` takes alpha =
+omega/(1 + omega), omega = h_v/h_prev, with q_dot_n the slope of the step before: the
+variable-step BDF2 formula, second order and L-stable (backward differences on a first step
+and where a step grows more than twice). ``"backward"`` (alpha = 0) is first order and damps
+the wheelsets' kinematic swing after a curve by ~30 % per 0.1 s step at 15 m/s; alpha = 1
+(``"paper"``) is the paper's eq. (12), which rings undamped on the stiff creep-damped modes
+(see solver.vehicle.steady.march_route).
 
 Symbols
 -------
@@ -57,16 +61,25 @@ from scipy.spatial.transform import Rotation
 
 from .coupling import AirVehicleCoupling
 from .errors import ConvergenceError, RailvizError
-from .exchange import FALLBACK, REDO_MAX, CompiledMarch, compiled_exchange, extrapolate_q
+from .exchange import (
+    FALLBACK,
+    REDO_MAX,
+    CompiledMarch,
+    compiled_exchange,
+    extrapolate_q,
+    lateral_error,
+    rate_weight,
+    step_control,
+)
 from .limits import locate_stop
 from .pneumatics.network import load_network
 from .pneumatics.network_stiff import ATOL, stiff_advance
 from .scenario import Scenario
 from .solution import Solution
-from .track import Element, Track
+from .track import Track
 from .vehicle import QuasiStaticModel, QuasiStaticStepper, steady_curving
 from .vehicle.frames import BodyFrames, track_frames
-from .vehicle.quasistatic import D_NP, DW, EQUATIONS, NDIAG, NQ
+from .vehicle.quasistatic import D_NP, DW, NDIAG, NQ
 from .vehicle.steady import _CREEP_IDS, _FD_STEP, _MAX_STEP, _TOL_X, channels_from_arrays
 
 _PARAMS = Path(__file__).with_name("parameter_sets")
@@ -183,6 +196,7 @@ class _Run:
         self.cp = AirVehicleCoupling(self.model, net, np.array(sc.lv_offset), sc.lv_dead_zone,
                                      vent=sc.vent)
         self.alpha = 1.0 if s.rates == "paper" else 0.0
+        self.bdf2 = s.rates == "bdf2"  # rates of each step: solver.exchange.rate_weight
         dz = sc.lv_dead_zone if sc.lv_dead_zone is not None else float(np.min(self.cp._dz_file))
         if np.any(np.abs(self.cp.theta_0) >= dz):
             raise RailvizError(
@@ -193,6 +207,8 @@ class _Run:
         self.sent = 0
         self.t0 = time.perf_counter()
         self.steps = self.newton_its = self.halvings = self.redos = 0
+        self.level = 0  # the step control's halvings of the zone step (exchange.step_control)
+        self.rejections = 0  # steps the step control took again at half size
         self.max_defect = 0.0  # largest coupling defect left in an accepted step [kg/s]
         self.h_air = 0.0  # last step of the adaptive air integrator [s] (0: its first-step rule)
         # constant arguments of the compiled exchange (solver.exchange.exchange_kernel)
@@ -274,7 +290,8 @@ class _Run:
 
     def solution(self, track: Track | None, status: str) -> Solution:
         meta = {"status": status, "steps": self.steps, "newton_iterations": self.newton_its,
-                "halvings": self.halvings, "solve_time_s": time.perf_counter() - self.t0,
+                "halvings": self.halvings, "step_rejections": self.rejections,
+                "solve_time_s": time.perf_counter() - self.t0,
                 "vehicle": self.sc.vehicle, "scenario": self.sc.name,
                 "h_a": self.sc.solver.h_a, "h_v_max": self.sc.solver.h_v_max,
                 "exchange": self.sc.solver.exchange, "exchange_redos": self.redos,
@@ -444,8 +461,10 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
             continue
         python_next = False
         V = float(track.speed(s_c))
-        h_v = _step_size(track, s_c, x_off, V, sc)
+        level = run.level
+        h_v = _step_size(track, s_c, x_off, V, sc) * 0.5 ** level
         ds = min(V * h_v, s1 - s_c)
+        keep = _stepper_state(run, stepper)
         try:
             out = _advance(run, stepper, track, s_c, ds, q, q_prev, h_prev, y, u, t,
                            compiled=block is None, past2=past2)
@@ -453,6 +472,16 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
             status = locate_stop(err, _advance, run, stepper, track, ds,
                                  (s_c, q, q_prev, h_prev, y, u, t, past2))
             break
+        h_1 = 0.0 if h_prev is None else h_prev
+        q_2, h_2 = (q, 0.0) if past2 is None else past2
+        second = run.bdf2 and rate_weight(run.alpha, True, out["h"], h_1) > 0.0 and h_2 > 0.0
+        err = lateral_error(out["q"], q, q if q_prev is None else q_prev, out["h"], h_1, q_2,
+                            h_2, second)
+        retake, run.level = step_control(err, st.step_tol, level, out["h"], st.h_v_min, second)
+        if retake:  # as the compiled march: the step is taken again, its work counted
+            _restore_stepper(run, stepper, keep)
+            run.rejections += 1
+            continue
         q_prev, h_prev, past2 = out["past"]
         q, y, u, t, s_c, fr, diag = (out[k] for k in ("q", "y", "u", "t", "s", "fr", "diag"))
         run.record(t, s_c, q, diag, fr, y, u)
@@ -462,6 +491,24 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
         raise ConvergenceError(status)
     run.flush(1.0, track)
     return run.solution(track, status)
+
+
+def _stepper_state(run: _Run, stepper: QuasiStaticStepper) -> tuple:
+    """What a step changes in the stepper and in the run's step counters (the work counters
+    newton_its and redos keep counting), for :func:`_restore_stepper`."""
+    J = None if stepper._J is None else (stepper._J.copy(), stepper._LU.copy(),
+                                         stepper._piv.copy(), stepper._state.copy())
+    return (stepper.q.copy(), stepper.qd.copy(), J, run.steps, run.halvings, run.max_defect,
+            run.h_air)
+
+
+def _restore_stepper(run: _Run, stepper: QuasiStaticStepper, keep: tuple) -> None:
+    stepper.q, stepper.qd = keep[0], keep[1]
+    if keep[2] is None:
+        stepper._J = None
+    else:
+        stepper._J[:], stepper._LU[:], stepper._piv[:], stepper._state[:] = keep[2]
+    run.steps, run.halvings, run.max_defect, run.h_air = keep[3:]
 
 
 def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, ds: float,
@@ -485,6 +532,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
     q_star = _predict(run, q, q_prev, h_prev, past2, h_v)
     t_n = t + h_v
     u_star = cp.inputs(q_star, fr, t_n)
+    alpha = rate_weight(run.alpha, run.bdf2, h_v, 0.0 if h_prev is None else h_prev)
     saved = (stepper.q.copy(), stepper.qd.copy())
     where = f"s = {s_n:.3f} m, t = {t_n:.3f} s"
 
@@ -493,12 +541,15 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
 
     def solve(F_eff: np.ndarray, k_eff: np.ndarray):
         stepper.q, stepper.qd = saved[0].copy(), saved[1].copy()
-        if last and run.alpha == 0.0:
+        start = None
+        if last and alpha == 0.0:
             # a redo starts Newton from the previous iterate: with backward differences the
             # old rate only sets the predictor q_n + h_v qd_n, not the equations
             stepper.qd = (last[-1] - saved[0]) / h_v
+        elif last and run.bdf2:  # a BDF2 step's qd_n enters its equations
+            start = last[-1]
         q_it, diag, res = stepper.step(fr, h_v, where=where, F_AS=F_eff, k_AS=k_eff,
-                                       full=full[0])
+                                       full=full[0], alpha=alpha, slope=run.bdf2, start=start)
         run.newton_its += res.iterations
         last.append(q_it)
         return q_it, diag
@@ -515,9 +566,10 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         try:
             half = _advance(run, stepper, track, s_c, ds / 2, q, q_prev, h_prev, y, u, t,
                             depth + 1, past2=past2)
-            return _advance(run, stepper, track, half["s"], ds / 2, half["q"],
-                            *half["past"][:2], half["y"], half["u"], half["t"], depth + 1,
-                            past2=half["past"][2])
+            out = _advance(run, stepper, track, half["s"], ds / 2, half["q"],
+                           *half["past"][:2], half["y"], half["u"], half["t"], depth + 1,
+                           past2=half["past"][2])
+            return {**out, "h": h_v}  # h: the whole step's (the step control's estimate)
         except ConvergenceError:  # a failed step leaves the stepper at its start
             run.steps, run.halvings = counts
             stepper.q, stepper.qd = saved
@@ -532,7 +584,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
     out = None
     quick_failed = not compiled
     if compiled:
-        out = compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star)
+        out = compiled_exchange(run, stepper, fr, y, t, t_n, h_v, u, u_star, alpha)
         if out is False:  # the compiled attempt failed
             out, quick_failed = None, True
         elif out is None and stepper._J is not None:
@@ -563,128 +615,14 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
     q_new, diag, y_star, u_new = out
     run.steps += 1
     # past: (q_prev, h_prev, past2) as seen from the end of this step, for its successor
-    return {"q": q_new, "y": y_star, "u": u_new, "t": t + h_v, "s": s_n, "fr": fr,
+    return {"q": q_new, "y": y_star, "u": u_new, "t": t + h_v, "s": s_n, "fr": fr, "h": h_v,
             "diag": diag, "past": (q, h_v, None if q_prev is None else (q_prev, h_prev))}
 
 
-# -- rig runs ---------------------------------------------------------------------------------
-def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
-    """Stationary rig (paper section 4.1): bogies turned on turntables (:func:`turntable_frames`),
-    lateral force on the carbody given."""
-    run = _Run(sc, progress, cancel)
-    model, cp, st, rig = run.model, run.cp, sc.solver, sc.rig
-    x_off = model.arrays.x_off
-    p = model.params
-    L = float(np.ptp(x_off)) + 40.0
-    track = Track([Element("tangent", L, 0.0, 0.0, 0.0, 0.0, 1e-3)], p.gauge, p.G_c)
-    s_c = 0.5 * L
-    fr_straight = track_frames(track, s_c, x_off, 0.0)
-    fr = fr_straight
-    first = steady_curving(model, math.inf, 0.0, 0.0)
-    q = first.q
-    u = cp.inputs(q, fr)
-    y = cp.initial_state(u, model.F_AS0 + model.k_AS0 * cp.d_A_of(u))
-    # held by the rig, relative to the turned frames: bogie yaw (k=1,2: index 5k+4), wheelset
-    # lateral and yaw (k=3..6: 5k, 5k+3)
-    pidx = np.array([9, 14, 15, 20, 25, 30, 18, 23, 28, 33])
-    scale = 1e7  # [N/m] or [N m/rad]: residual of a prescribed coordinate
-
-    def frames(t_: float) -> BodyFrames:
-        return turntable_frames(fr_straight, float(rig.bogie_yaw(t_)))
-
-    def solve(t_: float, fr: BodyFrames, q0: np.ndarray, qn: np.ndarray, qdn: np.ndarray,
-              h: float, F_eff: np.ndarray, k_eff: np.ndarray) -> np.ndarray:
-        F_y = float(rig.lateral_force(t_))
-        x0 = q0.copy()
-        x0[pidx] = 0.0
-        # compiled twin of solver.numerics.newton.newton on the rig's equations (held rows
-        # pidx replaced by scale * x, lateral force added to equation 0)
-        res = model.solve_full(fr, x0, tol_f=max(st.tol_force, 0.05), tol_x=1e-9,
-                               max_iter=st.max_iter, pidx=pidx, scale=scale, F_y=F_y,
-                               F_AS=F_eff, k_AS=k_eff, q_n=qn, qd_n=qdn, h_v=h,
-                               alpha=run.alpha)
-        if not res.converged:
-            raise ConvergenceError(f"rig step did not converge at t = {t_:.3f} s; worst equation "
-                                   f"'{EQUATIONS[res.worst]}' with |R| = {res.residual_norm:.3g}")
-        run.newton_its += res.iterations
-        return res.x
-
-    F_eff, k_eff = cp.linearised_forces(y, u)
-    q = solve(0.0, fr, q, q, np.zeros(NQ), 1.0, F_eff, k_eff)
-    u = cp.inputs(q, fr)
-    _, diag = model.residual(q, fr, F_AS=F_eff, k_AS=k_eff)
-    t = 0.0
-    run.record(t, s_c, q, diag, fr, y, u)
-    qd = np.zeros(NQ)
-    q_prev, h_prev, past2 = None, None, None
-    breaks = np.unique(np.concatenate([rig.t_yaw, rig.t_force, [rig.duration]]))
-    status = "complete"
-    while t < rig.duration - 1e-9:
-        if run.cancelled():
-            status = "cancelled"
-            break
-        ramp = _rig_ramping(rig, t)
-        h_v = st.h_v_transition if ramp else st.h_v_max
-        nxt = breaks[breaks > t + 1e-9]
-        t_n = min(t + h_v, float(nxt[0]) if nxt.size else rig.duration)
-        h = t_n - t
-        q_star = _predict(run, q, q_prev, h_prev, past2, h)
-        fr = frames(t_n)
-        u_star = cp.inputs(q_star, fr, t_n)
-
-        last: list[np.ndarray] = [q_star]
-
-        def solve_rig(F_eff: np.ndarray, k_eff: np.ndarray, fr=fr, t_n=t_n, h=h, last=last,
-                      qn=q, qdn=qd):
-            last.append(solve(t_n, fr, last[-1], qn, qdn, h, F_eff, k_eff))  # from last iterate
-            return last[-1], (F_eff, k_eff)
-
-        try:
-            q_new, (F_eff, k_eff), y_star, u = exchange_step(
-                run, y, t, t_n, u, u_star, solve_rig, lambda x, fr=fr, t_n=t_n: cp.inputs(x, fr, t_n))
-        except ConvergenceError as err:
-            status = f"stopped at t = {t:.2f} s: {err}"
-            break
-        a = run.alpha
-        qd_new = (1.0 + a) * (q_new - q) / h - a * qd
-        past2 = None if q_prev is None else (q_prev, h_prev)
-        q_prev, h_prev, qd_prev = q, h, qd
-        q, y, t, qd = q_new, y_star, t_n, qd_new
-        _, diag = model.residual(q, fr, F_AS=F_eff, k_AS=k_eff, q_n=q_prev, qd_n=qd_prev, h_v=h,
-                                 alpha=a)
-        run.steps += 1
-        run.record(t, s_c, q, diag, fr, y, u)
-        if len(run.buf) % BLOCK == 0:
-            run.flush(t / rig.duration, None)
-    run.flush(1.0, None)
-    return run.solution(None, status)
-
-
-def turntable_frames(fr: BodyFrames, psi_b: float) -> BodyFrames:
-    """Frames of the bodies on the rig with the turntables turned: each bogie's frame and its
-    wheelsets' frames rotated about the vertical through the bogie centre, by psi_b [rad] for
-    the front bogie (bodies 1, 3, 4) and -psi_b for the rear one (bodies 2, 5, 6)."""
-    O, A = fr.O.copy(), fr.A.copy()
-    for k, members, sign in ((1, (1, 3, 4), 1.0), (2, (2, 5, 6), -1.0)):
-        c, s_ = math.cos(sign * psi_b), math.sin(sign * psi_b)
-        Rz = np.array([[c, -s_, 0.0], [s_, c, 0.0], [0.0, 0.0, 1.0]])
-        centre = fr.O[k].copy()
-        for i in members:
-            O[i] = centre + Rz @ (fr.O[i] - centre)
-            A[i] = Rz @ fr.A[i]
-    return BodyFrames(O=O, A=np.ascontiguousarray(A), kappa=fr.kappa, phi_t=fr.phi_t, V=fr.V,
-                      s=fr.s)
-
-
-def _rig_ramping(rig, t: float) -> bool:
-    """True while either programme history changes at time t [s]."""
-    for tt, v in ((rig.t_yaw, rig.psi_b), (rig.t_force, rig.F_y)):
-        k = int(np.searchsorted(tt, t, side="right")) - 1
-        if 0 <= k < len(tt) - 1 and v[k + 1] != v[k]:
-            return True
-    return False
-
-
 def run_quasi_static(sc: Scenario, progress=None, cancel=None) -> Solution:
-    """Dispatch to the rig or the track driver."""
-    return run_rig(sc, progress, cancel) if sc.is_rig else run_track(sc, progress, cancel)
+    """Dispatch to the rig (:func:`solver.rig_cosim.run_rig`) or the track driver."""
+    if sc.is_rig:
+        from .rig_cosim import run_rig
+
+        return run_rig(sc, progress, cancel)
+    return run_track(sc, progress, cancel)

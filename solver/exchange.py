@@ -50,24 +50,45 @@ if TYPE_CHECKING:
     from .vehicle.frames import BodyFrames
     from .vehicle.march import QuasiStaticStepper
 
-__all__ = ["BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "REDO_MAX", "CompiledMarch",
-           "compiled_exchange", "exchange_kernel", "march_block"]
+__all__ = ["BDF2_GROWTH", "BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "LEVELS", "REDO_MAX",
+           "CompiledMarch", "compiled_exchange", "exchange_kernel", "lateral_error",
+           "march_block", "rate_weight", "step_control"]
 
 REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
 QUAD_GROWTH = 1.5  # largest growth of h_v from step to step for the quadratic q*
+LEVELS = 12  # halvings of a step size that the step control may ask for (2^-12 of it)
+BDF2_GROWTH = 2.0  # largest h_v/h_prev of a BDF2 step (zero-stable below 1 + sqrt 2)
 
 CONVERGED = 0  # info[0]: the step is solved
 FALLBACK = 1  # info[0]: a vehicle solve needs the Python path (full Newton, retry, halving)
 
 
 @njit(cache=True)
+def rate_weight(alpha, bdf2, h, h_1):
+    """alpha [-] of the rates q_dot = (1 + alpha)(q - q_n)/h - alpha qd_n of a vehicle step of
+    h [s] after one of h_1 [s] (0: none): the scheme's ``alpha`` (0 backward differences, 1
+    the paper's eq. 12), or with ``bdf2`` omega/(1 + omega), omega = h/h_1, where qd_n is the
+    slope (q_n - q_{n-1})/h_1 of the step before: then the rates are those of the
+    variable-step BDF2 formula, (1 + 2 omega)/(1 + omega) (q - q_n)/h - omega^2/(1 + omega)
+    (q_n - q_{n-1})/h. BDF2 falls back to backward differences on the first step and where
+    the step grows more than BDF2_GROWTH times."""
+    if not bdf2:
+        return alpha
+    if h_1 <= 0.0 or h > BDF2_GROWTH * h_1:
+        return 0.0
+    w = h / h_1
+    return w / (1.0 + w)
+
+
+@njit(cache=True)
 def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
                   ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f, tol_x,
-                  max_step, natural, q_new, qd, info5):
+                  max_step, natural, q_new, qd, info5, start):
     """:meth:`QuasiStaticStepper.step` without its full-Newton fallback and its diagnostics:
     q_new, qd of the solved step; returns False where the Python stepper would call the full
-    Newton."""
-    q_pred = q0 + h_v * qd0
+    Newton. Newton starts from the predictor q0 + h_v qd0, or from ``start`` if it is not
+    empty."""
+    q_pred = q0 + h_v * qd0 if start.shape[0] == 0 else start.copy()
     qdn = alpha * qd0
     ih = 0.5 * (1.0 + alpha) / h_v
     q_new[:] = q_pred
@@ -104,7 +125,7 @@ def _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0):
 
 @njit(cache=True)
 def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v, alpha,
-                    O, A, kappa, phi_t, V, body, el_i, el_f, arb, ctab, r0, creep_law, mu, G,
+                    slope, O, A, kappa, phi_t, V, body, el_i, el_f, arb, ctab, r0, creep_law, mu, G,
                     fd_step, J, LU, piv, state, tol_f, tol_x, max_step, natural,
                     net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa_sp,
                     V_add, sg, lg, theta_0, dz_file, dz_new, vent_j, theta_vent,
@@ -113,7 +134,8 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     """One macro step of :func:`solver.cosim._exchange` (the stepper's solve closure of
     :func:`solver.cosim._advance` included) on the modified-Newton path.
 
-    Writes q_out, qd_out (the stepper's new state), diag_out, y_out (air state at t_{n+1}),
+    Writes q_out, qd_out (the stepper's new state: the rate, or with ``slope`` the slope
+    (q - q_0)/h_v that BDF2 steps take as their qd_0), diag_out, y_out (air state at t_{n+1}),
     u_out (inputs of the solved q) and info = [status, Newton iterations, redos, last coupling
     defect [kg/s], last step of the adaptive air integrator in the first pass [s]] (stiff:
     that integrator, RK4 otherwise); status FALLBACK leaves the outputs undefined and J, LU, piv, state
@@ -125,6 +147,7 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     qd_try = np.empty(NQ)
     q_it = np.empty(NQ)
     u_new = np.empty(n_in)
+    no_start = np.empty(0)
     info[0] = FALLBACK
     info[1] = 0.0
     info[2] = 0.0
@@ -136,7 +159,7 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
                        a_x, a_y, kappa_sp, V_add, F, k)
     if not _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f,
                          arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f,
-                         tol_x, max_step, natural, q_out, qd_out, info5):
+                         tol_x, max_step, natural, q_out, qd_out, info5, no_start):
         return
     its += int(info5[1])
     _inputs_kernel(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
@@ -168,11 +191,14 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
         _linearised_kernel(y_star, u_star, net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y,
                            a_x, a_y, kappa_sp, V_add, F, k)
         # a redo starts Newton from the previous iterate: with backward differences the old
-        # rate only sets the predictor q_n + h_v qd_n, not the equations
+        # rate only sets the predictor q_n + h_v qd_n, not the equations; a BDF2 step's qd_n
+        # enters its equations, so it is given the start itself
         qd_start = (q_out - q0) / h_v if alpha == 0.0 else qd0
+        start = q_out if slope and alpha != 0.0 else no_start
         if not _vehicle_step(q0, qd_start, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i,
                              el_f, arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state,
-                             tol_f, tol_x, max_step, natural, q_it, qd_try, info5):
+                             tol_f, tol_x, max_step, natural, q_it, qd_try, info5,
+                             start):
             return
         its += int(info5[1])
         change = np.max(np.abs(q_it - q_out))
@@ -185,6 +211,9 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     R = np.empty(NQ)
     residual_kernel(q_out, q_out, 1.0 * (-qd_out), 1.0, O, A, kappa, phi_t, V, body, el_i,
                     el_f, arb, F, k, ctab, r0, creep_law, mu, G, 0.0, 0.0, R, diag_out)
+    if slope:
+        qd_out[:] = (q_out - q0) / h_v
+        qd_out[19::5] = 0.0
     y_out[:] = y_star
     u_out[:] = u_new
     info[0] = CONVERGED
@@ -214,28 +243,77 @@ def extrapolate_q(q, q_1, h_1, q_2, h_2, h, quadratic, out):
             out[i] = q[i] + (q[i] - q_1[i]) * (h / h_1)
 
 
+@njit(cache=True)
+def lateral_error(q_new, q, q_1, h, h_1, q_2, h_2, second_order):
+    """Estimated local error [m] of a vehicle step of h [s] from q to q_new, on the wheelsets'
+    lateral displacements: the distance d of q_new from the extrapolation of the past
+    solutions (q at t_n, q_1 at t_n - h_1, q_2 at t_n - h_1 - h_2 [s]) times the ratio of the
+    scheme's error constant to the extrapolation's. Backward differences: the straight line
+    through q_1 and q misses by h (h + h_1)/2 q'', the step's error is h^2/2 q'', so the
+    error is h/(h + h_1) d. ``second_order`` (a BDF2 step, h_2 > 0): the parabola through
+    q_2, q_1 and q misses by h (h + h_1)(h + h_1 + h_2)/6 q''', the BDF2 step's error is
+    h^2 (h + h_1)^2/(6 (2 h + h_1)) q''' (2/9 h^3 q''' for equal steps), so the error is
+    h (h + h_1)/((2 h + h_1)(h + h_1 + h_2)) d. 0 without a previous step (h_1 <= 0)."""
+    if h_1 <= 0.0:
+        return 0.0
+    quad = second_order and h_2 > 0.0
+    e = 0.0
+    for k in range(3, 7):  # wheelsets 1..4 are bodies 3..6, y is their first unknown
+        i = 5 * k
+        d1 = (q[i] - q_1[i]) / h_1
+        p = q[i] + h * d1
+        if quad:
+            p += h * (h + h_1) * (d1 - (q_1[i] - q_2[i]) / h_2) / (h_1 + h_2)
+        d = abs(q_new[i] - p)
+        if d > e:
+            e = d
+    if quad:
+        return h * (h + h_1) / ((2.0 * h + h_1) * (h + h_1 + h_2)) * e
+    return h / (h + h_1) * e
+
+
+@njit(cache=True)
+def step_control(err, tol, level, h_v, h_v_min, second_order):
+    """The step control's verdict on a solved step of h_v [s] taken at ``level`` (the step
+    size is the zone's h_v / 2^level) with estimated local error ``err`` [m]: (retake, next
+    level). Above ``tol`` [m] the step is taken again at half its size (while that stays >=
+    ``h_v_min`` [s] and level < LEVELS); a step whose error would stay below tol at twice
+    the size (err <= tol/4, the error growing as h^2; ``second_order``: tol/8, as h^3) lets
+    the next one be twice as long. tol = 0: no control."""
+    if tol <= 0.0:
+        return False, level
+    if err > tol and level < LEVELS and 0.5 * h_v >= h_v_min:
+        return True, level + 1
+    if err <= (0.125 if second_order else 0.25) * tol and level > 0:
+        return False, level - 1
+    return False, level
+
+
 DONE = 2  # march_block: the end of the track is reached
 BLOCK_END = 3  # march_block: n_max steps taken
 
 
 @njit(cache=True)
 def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp, V_const,
-                st, q, q_prev, q_prev2, qd, y, u, alpha, veh, newton, J, LU, piv, state, Jb,
+                st, q, q_prev, q_prev2, qd, y, u, rates, veh, newton, J, LU, piv, state, Jb,
                 LUb, pivb,
-                stateb, air, air_method, inputs, vent, theta_vent, exchange, rows, row0, info):
+                stateb, air, air_method, inputs, vent, theta_vent, exchange, ctl, rows, row0,
+                info):
     """Up to n_max macro steps of :func:`solver.cosim.run_track` in one call: step size, body
     frames, extrapolated q*, :func:`exchange_kernel` and the recorded row of each step, with
     the same operations as the Python loop (results bit-identical).
 
-    st = [t [s], s_c [m], h_prev [s], h_prev2 [s]] (a step of 0: none yet); q, q_prev, q_prev2
+    st = [t [s], s_c [m], h_prev [s], h_prev2 [s], level of the step control] (a step of 0:
+    none yet; :func:`step_control`, ``ctl`` = (step_tol [m], h_v_min [s])); q, q_prev, q_prev2
     (the solutions of the last three steps, for :func:`extrapolate_q`), qd (the stepper's
     rate), y, u are the state, updated in place after each completed step; rows = the
-    recording arrays (sc, q, diag, d_A, theta, y, u, Rg, Ab), written from row0. Stops at the
+    recording arrays (sc, q, diag, d_A, theta, y, u, Rg, Ab), written from row0; rates =
+    (alpha, bdf2) of :func:`rate_weight`. Stops at the
     track end s1 [m] (info[1] = DONE), after n_max steps (BLOCK_END), or before a step the
     compiled exchange cannot take (FALLBACK; J, LU, piv, state are then as before that step,
     also kept in Jb .. stateb while a step runs). info = [steps done, status, Newton
     iterations, redos, largest coupling defect [kg/s], last step of the adaptive air
-    integrator [s]] (accumulated)."""
+    integrator [s], steps retaken by the step control] (accumulated)."""
     body = veh[0]
     h_a, stiff, rtol, atol = air_method
     sg, lg, theta_0, dz_file, dz_new = inputs
@@ -254,7 +332,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     dA = np.empty(4)
     th = np.empty(4)
     info[1] = BLOCK_END
-    for _ in range(n_max):
+    n_done = 0
+    while n_done < n_max:
         t, s_c = st[0], st[1]
         if not s_c < s1 - 1e-9:
             info[1] = DONE
@@ -263,6 +342,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         for j in range(nb):
             s_b[j] = s_c + x_off[j]
         h_v = h_v_transition if step_zone(s_b, sp, length, V * h_v_max + 1e-9) else h_v_max
+        level = int(st[4])
+        h_v = h_v * 0.5 ** level
         ds = min(V * h_v, s1 - s_c)
         Va, Vb = speed_at(s_c, sp, length, V_const), speed_at(s_c + ds, sp, length, V_const)
         h_v = ds / max(0.5 * (Va + Vb), 1e-6)
@@ -279,8 +360,9 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         LUb[:] = LU
         pivb[:] = piv
         stateb[:] = state
+        alpha = rate_weight(rates[0], rates[1], h_v, st[2])
         exchange_kernel(y, H, n_sub, stiff, rtol, atol, info[5], u, u_star, q, qd, h_v, alpha,
-                        O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
+                        rates[1], O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
                         theta_0, dz_file, dz_new, vent_j, theta_vent, *exchange, q_out, qd_out,
                         diag, y_out, u_out, ix)
         if ix[0] != CONVERGED:
@@ -290,6 +372,18 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
             state[:] = stateb
             info[1] = FALLBACK
             return
+        second = rates[1] and alpha > 0.0 and st[3] > 0.0
+        err = lateral_error(q_out, q, q_prev, h_v, st[2], q_prev2, st[3], second)
+        retake, st[4] = step_control(err, ctl[0], level, h_v, ctl[1], second)
+        if retake:  # the work counts, the step does not
+            J[:] = Jb
+            LU[:] = LUb
+            piv[:] = pivb
+            state[:] = stateb
+            info[2] += ix[1]
+            info[3] += ix[2]
+            info[6] += 1
+            continue
         info[2] += ix[1]
         info[3] += ix[2]
         info[4] = max(info[4], ix[3])
@@ -321,17 +415,19 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         rows[6][r] = u
         body_poses(q, O, A, body, rows[7][r], rows[8][r])
         info[0] += 1
+        n_done += 1
 
 
 # -- Python drivers ---------------------------------------------------------------------------
 def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y: np.ndarray,
-                      t: float, t_n: float, h_v: float, u: np.ndarray, u_star: np.ndarray
+                      t: float, t_n: float, h_v: float, u: np.ndarray, u_star: np.ndarray,
+                      alpha: float
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | bool | None:
     """The quick attempt of a track step (:func:`solver.cosim.exchange_step` with the modified
     Newton only, no closed-spring retry) in one compiled call (:func:`exchange_kernel`):
     (q, diag, y at t_n, inputs of q); False when it fails (the step needs a halving or the
     full Newton; the stepper's Jacobian is then restored); None when it cannot run (no
-    Jacobian yet)."""
+    Jacobian yet). ``alpha`` [-]: the step's rate weight (:func:`rate_weight`)."""
     if stepper._J is None:
         return None
     saved = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(), stepper._state.copy())
@@ -344,7 +440,7 @@ def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y:
     info = np.zeros(5)
     try:
         exchange_kernel(y, H, n_sub, *run.air_method_args, run.h_air, u, u_star, stepper.q,
-                        stepper.qd, h_v, run.alpha, fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V),
+                        stepper.qd, h_v, alpha, run.bdf2, fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V),
                         *run.vehicle_args, stepper._J, stepper._LU, stepper._piv,
                         stepper._state, stepper.tol_f, *run.newton_args,
                         stepper.damping == "natural", *run.air_args, *run.input_args, vent_j,
@@ -374,7 +470,8 @@ class CompiledMarch:
         self.V_const = math.nan if track._V_const is None else float(track._V_const)
         self.backup = (np.empty((NQ, NQ)), np.empty((NQ, NQ)), np.empty(NQ, np.int64),
                        np.empty(1, np.int64))
-        self.info = np.zeros(6)
+        self.info = np.zeros(7)
+        self.ctl = (run.sc.solver.step_tol, run.sc.solver.h_v_min)
 
     def run_steps(self, n_max: int, q, q_prev, h_prev, past2, y, u, t: float, s_c: float):
         """Up to n_max steps from the given state (past2 = (q_prev2, h_prev2) or None, the step
@@ -384,7 +481,7 @@ class CompiledMarch:
         buf = run.buf
         buf.reserve(n_max)
         st = np.array([t, s_c, 0.0 if h_prev is None else h_prev,
-                       0.0 if past2 is None else past2[1]])
+                       0.0 if past2 is None else past2[1], float(run.level)])
         qa, qpa, qda = q.copy(), (q if q_prev is None else q_prev).copy(), sp.qd.copy()
         qp2 = (qpa if past2 is None else past2[0]).copy()
         ya, ua = y.copy(), u.copy()
@@ -398,10 +495,11 @@ class CompiledMarch:
             march_block(n_max, self.s1, run.model.arrays.x_off, run.sc.solver.h_v_max,
                         run.sc.solver.h_v_transition, self.track._tab,
                         self.track.contact_distance, self.track._length, self.track._speed_tab,
-                        self.V_const, st, qa, qpa, qp2, qda, ya, ua, run.alpha, run.vehicle_args,
+                        self.V_const, st, qa, qpa, qp2, qda, ya, ua, (run.alpha, run.bdf2),
+                        run.vehicle_args,
                         self.newton, sp._J, sp._LU, sp._piv, sp._state, *self.backup,
                         run.air_args, self.air_method, run.input_args, run.vent_args,
-                        run.cp._theta_vent, run.exchange_args, rows, buf.n, info)
+                        run.cp._theta_vent, run.exchange_args, self.ctl, rows, buf.n, info)
         except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
             sp._J[:], sp._LU[:], sp._piv[:], sp._state[:] = Jb, LUb, pivb, stateb
             info[1] = FALLBACK
@@ -412,6 +510,8 @@ class CompiledMarch:
         run.redos += int(info[3])
         run.max_defect = max(run.max_defect, float(info[4]))
         run.h_air = float(info[5])
+        run.rejections += int(info[6])
+        run.level = int(st[4])
         if n == 0:
             return int(info[1]), q, q_prev, h_prev, past2, y, u, t, s_c
         sp.q, sp.qd = qa.copy(), qda.copy()

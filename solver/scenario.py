@@ -22,6 +22,9 @@ solver.h_v_max         vehicle step on constant-curvature sections              
 solver.h_v_min         smallest vehicle step (halving stops here)                  s
 solver.h_v_transition  vehicle step on transitions and near element boundaries     s
 solver.h_a             air integration step (RK4), at most 4 ms (stability)        s
+solver.step_tol        vehicle step error control: estimated local error of any wheelset's
+                       lateral displacement in one step; a step above it is taken again at
+                       half the size, the size doubles back where the error allows (0: off) m
 solver.tol_force       Newton residual tolerance                                   N
 solver.tol_step        Newton step tolerance                                       m
 solver.max_iter        Newton iterations per step                                  -
@@ -37,7 +40,8 @@ solver.exchange_tol    coupling defect tolerance: largest change of any orifice,
 solver.air_method      rk4 (default): the paper's RK4 at step h_a; rodas3: adaptive
                        L-stable Rosenbrock (error-controlled, steps of tens of ms)       -
 solver.air_rtol        rodas3: relative tolerance on the air masses                     -
-solver.rates           backward (default): q_dot = (q - q_n)/h_v; paper: eq. (12),
+solver.rates           bdf2 (default): second-order backward differences through the last
+                       two solutions; backward: q_dot = (q - q_n)/h_v; paper: eq. (12),
                        q_dot = 2 (q - q_n)/h_v - q_dot_n                                  -
 lv.flow_scale          factor on every LV flow characteristic (0: valves closed)        -
 air.fault.vent_spring  air spring 1..4 vented through its LV exhaust (valve held fully
@@ -64,7 +68,7 @@ from .track import Track, load_track
 CREEP_LAWS = ("levi_chartet", "johnson_vermeulen", "polach")
 EXCHANGES = ("controlled", "explicit")
 AIR_METHODS = ("rk4", "rodas3")
-RATES = ("backward", "paper")
+RATES = ("backward", "paper", "bdf2")
 
 
 @dataclass(frozen=True)
@@ -75,6 +79,7 @@ class SolverSettings:
     h_v_min: float = 1e-3
     h_v_transition: float = 0.1
     h_a: float = 1e-3
+    step_tol: float = 1e-5
     tol_force: float = 1e-3
     tol_step: float = 1e-9
     max_iter: int = 25
@@ -83,7 +88,7 @@ class SolverSettings:
     coupling_iterations: int = 0
     exchange: str = "controlled"
     exchange_tol: float = 2e-4
-    rates: str = "backward"
+    rates: str = "bdf2"
     air_method: str = "rk4"
     air_rtol: float = 1e-7
 
@@ -298,6 +303,9 @@ def _load_scenario(path: Path, overrides: dict[str, Any]) -> Scenario:
         # RK4 is stable only for steps below ~2.8 x the fastest air time constant; the orifice
         # and valve time constants of the shipped networks are a few milliseconds
         h_a=so.number("h_a", lo=1e-6, hi=4e-3, default=d.h_a, unit="s"),
+        # 10 um: a wheel load follows a wheelset's lateral displacement by up to ~4 kN/mm
+        # where the wheelsets re-centre at the ends of curves
+        step_tol=so.number("step_tol", lo=0.0, hi=1e-2, default=d.step_tol, unit="m"),
         tol_force=so.number("tol_force", lo=1e-9, hi=1e3, lo_open=True, default=d.tol_force, unit="N"),
         tol_step=so.number("tol_step", lo=1e-15, hi=1e-3, default=d.tol_step, unit="m"),
         max_iter=so.integer("max_iter", lo=1, hi=1000, default=d.max_iter),

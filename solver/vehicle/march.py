@@ -137,7 +137,8 @@ class QuasiStaticStepper:
 
     def step(self, frames: BodyFrames, h_v: float, *, where: str = "",
              F_AS: np.ndarray | None = None, k_AS: np.ndarray | None = None,
-             full: bool = True) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
+             full: bool = True, alpha: float | None = None, slope: bool = False,
+             start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
         """Solve the next state over h_v [s] in ``frames``; returns (q, diag, Newton result).
 
         The compiled modified Newton (:func:`modified_newton.newton_kernel`) runs first; if it
@@ -145,11 +146,15 @@ class QuasiStaticStepper:
         one, fresh Jacobians) retries from the same start and gives up after :data:`_STALL`
         iterations without progress; then a ConvergenceError names the worst equation.
         ``full`` False: no full Newton (a ConvergenceError when the modified one fails; the
-        Jacobian it leaves is the caller's to restore).
+        Jacobian it leaves is the caller's to restore). ``alpha`` [-]: this step's rate weight
+        (default: the stepper's); ``slope``: keep the slope (q - q_n)/h_v as the new rate
+        (BDF2 steps, :func:`solver.exchange.rate_weight`), not the rate of the equations.
+        ``start``: Newton's first iterate (default: the predictor q_n + h_v qd_n).
         """
-        m, a = self.model, self.alpha
+        m = self.model
+        a = self.alpha if alpha is None else float(alpha)
         kw = {"F_AS": F_AS, "k_AS": k_AS}
-        q_pred = self.q + h_v * self.qd
+        q_pred = self.q + h_v * self.qd if start is None else np.array(start, dtype=float)
         qn, qdn, ih = m._rates(q_pred, self.q, self.qd, h_v, a)
         q_new = q_pred.copy()
         if self._J is None:
@@ -194,8 +199,11 @@ class QuasiStaticStepper:
             q_new = res.x
         qd = (1.0 + a) * (q_new - self.q) / h_v - a * self.qd
         qd[19::5] = 0.0
-        self.q, self.qd = q_new, qd
         _, diag = m.residual(q_new, frames, q_n=q_new, qd_n=-qd, h_v=1.0, **kw)
+        if slope:
+            qd = (q_new - self.q) / h_v
+            qd[19::5] = 0.0
+        self.q, self.qd = q_new, qd
         return q_new, diag, res
 
 

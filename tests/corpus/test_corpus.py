@@ -141,6 +141,10 @@ CASES = [
     _set(R160, "solver.mu=7", "solver.mu: value 7 out of range (allowed: 0.01 <= x <= 1) (value "
          "from --set)", "mu"),
     _set(R160, "solver.nope=1", "solver.nope: unknown key (known keys here:", "unknown-key"),
+    _set(R160, "solver.step_tol=-1e-5", "solver.step_tol: value -1e-05 out of range (allowed: "
+         "0 <= x <= 0.01 [m]) (value from --set)", "step-tol"),
+    _set(R160, "solver.rates=bdf3", "solver.rates: got 'bdf3' (allowed: 'backward', 'paper', "
+         "'bdf2')", "rates"),
     _set(R160, "solver.h_a", "--set: solver.h_a: expected KEY=VALUE", "no-equals"),
     _set(R160, "a..b=1", "--set: a..b: malformed key (allowed: dotted keys", "malformed"),
     _set(R160, "lv.offset_deg=5", "lv.offset_deg: expected an array of numbers", "lv-scalar"),

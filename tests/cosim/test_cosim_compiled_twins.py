@@ -81,7 +81,11 @@ def test_mass_balance_rows_equal_the_per_row_balance():
 
 
 @pytest.mark.parametrize("settings", [
-    {"scenario.s_end": None},  # whole curve, controlled exchange (Aitken-relaxed redos)
+    # whole curve, controlled exchange (Aitken-relaxed redos), BDF2 rates, step control (the
+    # curve exit has steps taken again at half size, in the compiled march and in Python)
+    {"scenario.s_end": None},
+    {"scenario.s_end": None, "solver.rates": "backward"},
+    {"solver.rates": "backward", "solver.step_tol": 0.0},  # fixed zone steps
     {"solver.exchange": "explicit"},
     {"solver.exchange": "explicit", "solver.coupling_iterations": 2},
     # whole curve: a handed-back step ends on a progress block, the next hands back at once
@@ -124,8 +128,10 @@ def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, se
     if "scenario.s_end" not in ov:
         assert handed_back > 0  # ... and hands steps back with the Jacobian restored
     for key in ("steps", "newton_iterations", "halvings", "exchange_redos",
-                "max_coupling_defect_kg_s"):
+                "max_coupling_defect_kg_s", "step_rejections"):
         assert fast.meta[key] == slow.meta[key], key
+    if "scenario.s_end" not in ov:
+        assert fast.meta["step_rejections"] > 0
     assert slow.meta["exchange_redos"] > 0 or settings.get("solver.exchange") == "explicit"
     assert set(fast.data) == set(slow.data)
     for name, v in slow.data.items():

@@ -11,10 +11,12 @@ from solver.track import single_curve
 
 
 def _run(h_v: float, h_a: float = 1e-3, iters: int = 0, offsets=(1.0, -1.0, -1.0, 1.0),
-         exchange: str = "controlled"):
+         exchange: str = "controlled", rates: str = "bdf2"):
+    # fixed steps (no step control), so that h_v alone sets the error
     sc = load_scenario(SAMPLES / "single_curve_r160.toml", **{"solver.exchange": exchange,
         "solver.h_v_max": h_v, "solver.h_v_transition": h_v, "solver.h_v_min": h_v / 64,
-        "solver.h_a": h_a, "solver.coupling_iterations": iters, "lv.offset_deg": list(offsets)})
+        "solver.h_a": h_a, "solver.coupling_iterations": iters, "lv.offset_deg": list(offsets),
+        "solver.rates": rates, "solver.step_tol": 0.0})
     # a short curve (transitions 20 m, curve 30 m) keeps the runs small; G_c of the file (= the
     # vehicle's, 1.1299 m), not the gauge default 1.120 m
     sc.track = single_curve(160.0, 0.105, 10.0, 20.0, 30.0, 20.0, 40.0,
@@ -28,23 +30,25 @@ def _final(sol) -> np.ndarray:
     return np.array([sol[n][-1] for n in names])
 
 
-@pytest.fixture(scope="module")
-def ladder():
-    return {h: _run(h) for h in (0.4, 0.1, 0.025, 0.0125)}
+@pytest.fixture(scope="module", params=["backward", "bdf2"])
+def ladder(request):
+    return request.param, {h: _run(h, rates=request.param) for h in (0.4, 0.1, 0.025, 0.0125)}
 
 
 def test_results_converge_as_the_vehicle_step_shrinks(ladder):
-    assert all(sol.complete for sol in ladder.values())
-    ref = _final(ladder[0.0125])
-    err = [np.max(np.abs(_final(ladder[h]) - ref) / np.abs(ref)) for h in (0.4, 0.1, 0.025)]
+    rates, runs = ladder
+    assert all(sol.complete for sol in runs.values())
+    ref = _final(runs[0.0125])
+    err = [np.max(np.abs(_final(runs[h]) - ref) / np.abs(ref)) for h in (0.4, 0.1, 0.025)]
     assert err[0] > err[1] > err[2]
-    # observed order between h_v = 0.1 and 0.025 s against the finest run (0.0125 s): backward
-    # differences for the rates and linear extrapolation of q* are first order, so about 1
-    # (0.6 .. 2.5). With the controlled exchange the coarse steps are already close (their
-    # coupling defect is removed): errors 2.3e-4, 1.6e-4, 3.5e-5 for h_v = 0.4, 0.1, 0.025 s
-    # (order 1.1 over the last factor of 4); explicit exchange: 1.1e-3, 1.5e-4, 3.6e-5.
+    # observed order between h_v = 0.1 and 0.025 s against the finest run (0.0125 s), against
+    # the order of the rates: backward differences are first order (measured when written:
+    # errors 2.4e-4, 1.8e-4, 5.3e-5, order 0.88), BDF2 second order (7.2e-4, 6.1e-5, 4.8e-6,
+    # order 1.84; 2.06 from 0.025 to 0.0125 s against 0.00625 s). The q* of the controlled
+    # exchange is removed by its redos, so it does not set the order
     order = np.log(err[1] / err[2]) / np.log(4.0)
-    assert 0.6 < order < 2.5, (err, order)
+    lo, hi = (0.6, 1.5) if rates == "backward" else (1.5, 2.6)
+    assert lo < order < hi, (err, order)
     assert err[1] < 5e-3  # h_v = 0.1 s: within 0.5 % of the finest run
 
 

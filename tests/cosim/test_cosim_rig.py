@@ -124,7 +124,7 @@ def test_turning_the_bogie_tilts_the_lv_rod_as_the_closed_form_says():
     # lever direction along x). Solved here independently of the model: -2.35/-2.37 deg at 4 deg.
     from scipy.optimize import brentq
 
-    from solver.cosim import turntable_frames
+    from solver.rig_cosim import turntable_frames
     from solver.vehicle import QuasiStaticModel, steady_curving
     from solver.vehicle.frames import circular_frames
 
