@@ -78,13 +78,19 @@ def test_dpv_limits_the_left_right_difference_of_a_vented_spring():
 
 
 @pytest.mark.slow
-def test_long_route_section_controlled_exchange_matches_strong_coupling():
-    # the first 3 km (several curves at line speed) keep the run under a minute
-    ov = {"scenario.s_end": 3000.0}
-    d = _run("long_route_20km.toml", **ov)
-    s = _run("long_route_20km.toml", **ov, **{"solver.coupling_iterations": 5})
-    assert d.complete and s.complete and np.allclose(d["s"], s["s"])
-    assert max(np.max(np.abs(d[n] - s[n])) for n in ORIFICES) <= 2e-3
+def test_long_route_controlled_exchange_matches_strong_coupling_at_every_step():
+    d = _run("long_route_20km.toml")
+    s = _run("long_route_20km.toml", **{"solver.coupling_iterations": 5})
+    assert d.complete and s.complete
+    # the two runs take the same steps but where the step control or a halving decides a
+    # step differently (one halving on the whole route when written: 9280 against 9279 rows);
+    # the strongly coupled run is read at the default run's positions
+    x, xs = np.asarray(d["s"]), np.asarray(s["s"])
+    dev = max(float(np.max(np.abs(np.asarray(d[n]) - np.interp(x, xs, s[n])))) for n in ORIFICES)
+    # measured when written: 0.20 g/s (peak flow 14.5 g/s; explicit exchange: +-200 g/s)
+    assert dev <= 2e-3, dev
+    assert max(float(np.max(np.abs(np.asarray(d[n]) - np.interp(x, xs, s[n]))))
+               for n in WHEELS) <= 100.0  # 29 N when written
 
 
 def test_q_star_is_exact_for_a_quadratic_motion_and_linear_where_the_step_grows():
