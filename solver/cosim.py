@@ -68,6 +68,7 @@ from .exchange import (
     compiled_exchange,
     extrapolate_q,
     lateral_error,
+    level_step,
     rate_weight,
     step_control,
 )
@@ -462,7 +463,7 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
         python_next = False
         V = float(track.speed(s_c))
         level = run.level
-        h_v = _step_size(track, s_c, x_off, V, sc) * 0.5 ** level
+        h_v = level_step(_step_size(track, s_c, x_off, V, sc), level, st.h_v_min)
         ds = min(V * h_v, s1 - s_c)
         keep = _stepper_state(run, stepper)
         try:

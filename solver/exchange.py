@@ -52,7 +52,7 @@ if TYPE_CHECKING:
 
 __all__ = ["BDF2_GROWTH", "BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "LEVELS", "REDO_MAX",
            "CompiledMarch", "compiled_exchange", "exchange_kernel", "lateral_error",
-           "march_block", "rate_weight", "step_control"]
+           "level_step", "march_block", "rate_weight", "step_control"]
 
 REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
 QUAD_GROWTH = 1.5  # largest growth of h_v from step to step for the quadratic q*
@@ -253,7 +253,10 @@ def lateral_error(q_new, q, q_1, h, h_1, q_2, h_2, second_order):
     error is h/(h + h_1) d. ``second_order`` (a BDF2 step, h_2 > 0): the parabola through
     q_2, q_1 and q misses by h (h + h_1)(h + h_1 + h_2)/6 q''', the BDF2 step's error is
     h^2 (h + h_1)^2/(6 (2 h + h_1)) q''' (2/9 h^3 q''' for equal steps), so the error is
-    h (h + h_1)/((2 h + h_1)(h + h_1 + h_2)) d. 0 without a previous step (h_1 <= 0)."""
+    h (h + h_1)/((2 h + h_1)(h + h_1 + h_2)) d. 0 without a previous step (h_1 <= 0).
+    d holds the step's own error as well as the extrapolation's miss (the same sign where the
+    motion is not stiff), so the estimate is conservative: it is the error times 1.5 (BE) or
+    11/9 (BDF2) on equal steps, and the tolerance acts as about tol/1.5 .. tol/1.2."""
     if h_1 <= 0.0:
         return 0.0
     quad = second_order and h_2 > 0.0
@@ -270,6 +273,17 @@ def lateral_error(q_new, q, q_1, h, h_1, q_2, h_2, second_order):
     if quad:
         return h * (h + h_1) / ((2.0 * h + h_1) * (h + h_1 + h_2)) * e
     return h / (h + h_1) * e
+
+
+@njit(cache=True)
+def level_step(h_zone, level, h_v_min):
+    """The step [s] at ``level`` of the step control in a zone of step ``h_zone`` [s]:
+    h_zone / 2^level, not below ``h_v_min`` [s] (a level reached in a zone of long steps may
+    carry into one of short steps)."""
+    h = h_zone * 0.5 ** level
+    if h < h_v_min <= h_zone:
+        h = h_v_min
+    return h
 
 
 @njit(cache=True)
@@ -343,7 +357,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
             s_b[j] = s_c + x_off[j]
         h_v = h_v_transition if step_zone(s_b, sp, length, V * h_v_max + 1e-9) else h_v_max
         level = int(st[4])
-        h_v = h_v * 0.5 ** level
+        h_v = level_step(h_v, level, ctl[1])
         ds = min(V * h_v, s1 - s_c)
         Va, Vb = speed_at(s_c, sp, length, V_const), speed_at(s_c + ds, sp, length, V_const)
         h_v = ds / max(0.5 * (Va + Vb), 1e-6)

@@ -9,7 +9,7 @@ import pytest
 from conftest import SAMPLES
 
 from solver import load_scenario, simulate
-from solver.exchange import BDF2_GROWTH, LEVELS, lateral_error, rate_weight, step_control
+from solver.exchange import BDF2_GROWTH, LEVELS, lateral_error, level_step, rate_weight, step_control
 from solver.vehicle.quasistatic import NQ
 
 WHEELS = [f"wheel{i}{s}.q" for i in range(1, 5) for s in "lr"]
@@ -44,7 +44,11 @@ def test_bdf2_rates_are_exact_for_a_quadratic_motion_on_unequal_steps():
 
 def test_lateral_error_is_the_local_error_of_each_scheme():
     # closed forms (Taylor): backward differences err by h^2/2 q'' per step, BDF2 by
-    # h^2 (h + h_1)^2 / (6 (2 h + h_1)) q''' (2/9 h^3 q''' on equal steps)
+    # h^2 (h + h_1)^2 / (6 (2 h + h_1)) q''' (2/9 h^3 q''' on equal steps). The estimate is
+    # that constant over the extrapolation's, times the distance from the extrapolation; fed
+    # the exact q(t_n + h) it is the local error itself. (Fed the scheme's own solution, whose
+    # distance holds its error too, it is 1.5x (BE) and 11/9 x (BDF2) the error on equal
+    # steps: conservative, as the docstring says.)
     h_2, h_1, h = 0.17, 0.11, 0.2
     c2 = 3.0e-3
     q = _path([1e-3, 2e-3, c2])  # q'' = 2 c2
@@ -76,6 +80,9 @@ def test_step_control_halves_above_the_tolerance_and_doubles_well_below_it():
     assert step_control(1.0, tol, 3, 1.5e-3, h_min, False) == (False, 3)  # h_v_min reached
     assert step_control(1.0, tol, LEVELS, 0.1, h_min, False) == (False, LEVELS)
     assert step_control(1.0, 0.0, 2, 0.1, h_min, False) == (False, 2)  # 0: no control
+    # a level reached in the long-step zone (0.5 s / 2^8) carried into a 0.1 s zone
+    assert level_step(0.5, 8, h_min) == 0.5 / 256 and level_step(0.1, 8, h_min) == h_min
+    assert level_step(0.1, 3, h_min) == 0.1 / 8
 
 
 @pytest.fixture(scope="module")
