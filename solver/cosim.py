@@ -67,10 +67,9 @@ from .exchange import (
     CompiledMarch,
     compiled_exchange,
     extrapolate_q,
-    lateral_error,
+    judge_step,
     level_step,
     rate_weight,
-    step_control,
 )
 from .limits import locate_stop
 from .pneumatics.network import load_network
@@ -475,10 +474,10 @@ def run_track(sc: Scenario, progress=None, cancel=None) -> Solution:
             break
         h_1 = 0.0 if h_prev is None else h_prev
         q_2, h_2 = (q, 0.0) if past2 is None else past2
-        second = run.bdf2 and rate_weight(run.alpha, True, out["h"], h_1) > 0.0 and h_2 > 0.0
-        err = lateral_error(out["q"], q, q if q_prev is None else q_prev, out["h"], h_1, q_2,
-                            h_2, second)
-        retake, run.level = step_control(err, st.step_tol, level, out["h"], st.h_v_min, second)
+        retake, run.level = judge_step(
+            out["q"], q, q if q_prev is None else q_prev, out["h"], h_1, q_2, h_2,
+            rate_weight(run.alpha, run.bdf2, out["h"], h_1), run.bdf2, st.step_tol, level,
+            st.h_v_min)
         if retake:  # as the compiled march: the step is taken again, its work counted
             _restore_stepper(run, stepper, keep)
             run.rejections += 1

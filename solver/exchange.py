@@ -51,8 +51,8 @@ if TYPE_CHECKING:
     from .vehicle.march import QuasiStaticStepper
 
 __all__ = ["BDF2_GROWTH", "BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "LEVELS", "REDO_MAX",
-           "CompiledMarch", "compiled_exchange", "exchange_kernel", "lateral_error",
-           "level_step", "march_block", "rate_weight", "step_control"]
+           "CompiledMarch", "compiled_exchange", "exchange_kernel", "judge_step",
+           "lateral_error", "level_step", "march_block", "rate_weight", "step_control"]
 
 REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
 QUAD_GROWTH = 1.5  # largest growth of h_v from step to step for the quadratic q*
@@ -303,6 +303,17 @@ def step_control(err, tol, level, h_v, h_v_min, second_order):
     return False, level
 
 
+@njit(cache=True)
+def judge_step(q_new, q, q_1, h, h_1, q_2, h_2, alpha, bdf2, tol, level, h_v_min):
+    """The step control on a solved step of h [s] taken with rate weight ``alpha``
+    (:func:`rate_weight`), for both drivers: a BDF2 step (``bdf2``, alpha > 0, a third past
+    solution) is judged by the second-order estimate of :func:`lateral_error`, any other by
+    the first-order one; returns :func:`step_control`'s (retake, next level)."""
+    second = bdf2 and alpha > 0.0 and h_2 > 0.0
+    err = lateral_error(q_new, q, q_1, h, h_1, q_2, h_2, second)
+    return step_control(err, tol, level, h, h_v_min, second)
+
+
 DONE = 2  # march_block: the end of the track is reached
 BLOCK_END = 3  # march_block: n_max steps taken
 
@@ -379,21 +390,19 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
                         rates[1], O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
                         theta_0, dz_file, dz_new, vent_j, theta_vent, *exchange, q_out, qd_out,
                         diag, y_out, u_out, ix)
-        if ix[0] != CONVERGED:
+        retake = False
+        if ix[0] == CONVERGED:
+            retake, st[4] = judge_step(q_out, q, q_prev, h_v, st[2], q_prev2, st[3], alpha,
+                                       rates[1], ctl[0], level, ctl[1])
+        if ix[0] != CONVERGED or retake:
             J[:] = Jb
             LU[:] = LUb
             piv[:] = pivb
             state[:] = stateb
+        if ix[0] != CONVERGED:
             info[1] = FALLBACK
             return
-        second = rates[1] and alpha > 0.0 and st[3] > 0.0
-        err = lateral_error(q_out, q, q_prev, h_v, st[2], q_prev2, st[3], second)
-        retake, st[4] = step_control(err, ctl[0], level, h_v, ctl[1], second)
         if retake:  # the work counts, the step does not
-            J[:] = Jb
-            LU[:] = LUb
-            piv[:] = pivb
-            state[:] = stateb
             info[2] += ix[1]
             info[3] += ix[2]
             info[6] += 1

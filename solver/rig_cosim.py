@@ -119,9 +119,8 @@ def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
         except ConvergenceError as err:
             status = f"stopped at t = {t:.2f} s: {err}"
             break
-        qd_new = (1.0 + a) * (q_new - q) / h - a * qd
-        if run.bdf2:  # a BDF2 step takes the slope of the step before as its qd_n
-            qd_new = (q_new - q) / h
+        # the new qd: a BDF2 step keeps its slope (the next step's qd_n), others their rate
+        qd_new = (q_new - q) / h if run.bdf2 else (1.0 + a) * (q_new - q) / h - a * qd
         past2 = None if q_prev is None else (q_prev, h_prev)
         q_prev, h_prev, qd_prev = q, h, qd
         q, y, t, qd = q_new, y_star, t_n, qd_new
