@@ -259,6 +259,14 @@ def test_ui_route_replay_slider_reads_in_km(env):
     _wait(lambda: "Position [km]" in _body(page), 10, "the km label in the page")
     assert "Position [m]" not in _body(page)
     box = _box(page, "Position [km]")
+    # the label can reach the page before the box's new value (seen under load on two cores)
+    def at_end() -> bool:
+        try:
+            return abs(float(box.input_value()) - end_km) <= 0.01
+        except ValueError:  # the box between two values
+            return False
+
+    _wait(at_end, 10, "the box at the route end")
     assert float(box.input_value()) == pytest.approx(end_km, abs=0.01)
     box.fill("10")  # 10 km along the route: the vehicle is drawn there
     _wait(lambda: c.scrub.value == 10.0, 5, "the replay at 10 km")
