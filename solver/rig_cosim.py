@@ -61,8 +61,20 @@ def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
     pidx = np.array([9, 14, 15, 20, 25, 30, 18, 23, 28, 33])
     scale = 1e7  # [N/m] or [N m/rad]: residual of a prescribed coordinate
 
+    turned: dict[float, BodyFrames] = {}  # the programme holds psi_b for long stretches
+
     def frames(t_: float) -> BodyFrames:
-        return turntable_frames(fr_straight, float(rig.bogie_yaw(t_)))
+        psi_b = float(rig.bogie_yaw(t_))
+        if psi_b not in turned:
+            turned.clear()
+            turned[psi_b] = turntable_frames(fr_straight, psi_b)
+        return turned[psi_b]
+
+    # the Jacobian is carried from solve to solve (a modified Newton: refreshed on slow
+    # contraction or a failed line search, and a solve that fails with it is taken again
+    # with a fresh one); the rig's steps change the state slowly
+    J_rig = np.empty((NQ, NQ))
+    have_J = [False]
 
     def solve(t_: float, fr: BodyFrames, q0: np.ndarray, qn: np.ndarray, qdn: np.ndarray,
               h: float, F_eff: np.ndarray, k_eff: np.ndarray, a: float) -> np.ndarray:
@@ -71,10 +83,14 @@ def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
         x0[pidx] = 0.0
         # compiled twin of solver.numerics.newton.newton on the rig's equations (held rows
         # pidx replaced by scale * x, lateral force added to equation 0)
-        res = model.solve_full(fr, x0, tol_f=max(st.tol_force, 0.05), tol_x=1e-9,
-                               max_iter=st.max_iter, pidx=pidx, scale=scale, F_y=F_y,
-                               F_AS=F_eff, k_AS=k_eff, q_n=qn, qd_n=qdn, h_v=h,
-                               alpha=a)
+        kw = dict(tol_f=max(st.tol_force, 0.05), tol_x=1e-9, max_iter=st.max_iter, pidx=pidx,
+                  scale=scale, F_y=F_y, F_AS=F_eff, k_AS=k_eff, q_n=qn, qd_n=qdn, h_v=h,
+                  alpha=a, J=J_rig)
+        res = model.solve_full(fr, x0, reuse=have_J[0], **kw)
+        if not res.converged and have_J[0]:
+            run.newton_its += res.iterations
+            res = model.solve_full(fr, x0, reuse=False, **kw)
+        have_J[0] = res.converged
         if not res.converged:
             raise ConvergenceError(f"rig step did not converge at t = {t_:.3f} s; worst equation "
                                    f"'{EQUATIONS[res.worst]}' with |R| = {res.residual_norm:.3g}")

@@ -37,8 +37,8 @@ solver.exchange        controlled (default): redo the air step where the couplin
                        exceeds ``exchange_tol``; explicit: the paper's exchange (Fig. 5)  -
 solver.exchange_tol    coupling defect tolerance: largest change of any orifice, LV or
                        DPV flow caused by the inputs at q* against those at the solved q kg/s
-solver.air_method      rk4 (default): the paper's RK4 at step h_a; rodas3: adaptive
-                       L-stable Rosenbrock (error-controlled, steps of tens of ms)       -
+solver.air_method      rodas3 (default): adaptive L-stable Rosenbrock (error-controlled,
+                       steps of tens of ms); rk4: the paper's RK4 at step h_a            -
 solver.air_rtol        rodas3: relative tolerance on the air masses                     -
 solver.rates           bdf2 (default): second-order backward differences through the last
                        two solutions; backward: q_dot = (q - q_n)/h_v; paper: eq. (12),
@@ -89,7 +89,7 @@ class SolverSettings:
     exchange: str = "controlled"
     exchange_tol: float = 2e-4
     rates: str = "bdf2"
-    air_method: str = "rk4"
+    air_method: str = "rodas3"
     air_rtol: float = 1e-7
 
 

@@ -8,6 +8,7 @@ the web-app rerun latency, the recording overhead and the sweep throughput.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import subprocess
@@ -154,7 +155,8 @@ def run_json(args: argparse.Namespace) -> int:
     except ImportError:
         res["app_rerun_s"] = None
     else:
-        t = bench_value_change(simulate)
+        with contextlib.redirect_stdout(sys.stderr):  # the server's banner: stdout is the JSON
+            t = bench_value_change(simulate)
         res["app_rerun_s"] = min(t) if t else None
     print(json.dumps(res, indent=2))
     return 0

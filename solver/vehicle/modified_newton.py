@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..numerics.linalg import lu_factor, lu_solve
-from .quasistatic import NDIAG, jacobian_kernel, residual_kernel
+from .quasistatic import NB, NCI, NDIAG, NEI, jacobian_kernel, residual_core
 
 __all__ = ["newton_kernel"]
 
@@ -63,9 +63,17 @@ def newton_kernel(
     db = np.empty(n)
     qn_ = np.empty(n)
     diag = np.empty(NDIAG)
+    # residual_kernel's work arrays, once per call (residual_core is called directly: a call
+    # through residual_kernel costs its allocations and another round of atomic
+    # reference-count updates on every array argument)
+    every = np.ones(NB, dtype=np.bool_)
+    w0, w1 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3))
+    w2, w3, w4 = np.empty((NB, 3)), np.empty((NB, 5)), np.empty((NB, 2))
+    w5, w6 = np.empty((el_i.shape[0], NEI)), np.empty((4, 2, 2, NCI))
     nj = 0
-    residual_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
-                    F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rv, diag)
+    residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
+                  ctab, r0, creep_law, mu, G, slip, c_n, Rv, diag, every, every, w0, w1, w2, w3,
+                  w4, w5, w6)
     fresh = False
     if state[0] == 0:
         jacobian_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
@@ -118,8 +126,9 @@ def newton_kernel(
         for _ in range(11):
             for i in range(n):
                 qn_[i] = q[i] + lam * dx[i]
-            residual_kernel(qn_, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
-                            arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rn, diag)
+            residual_core(qn_, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                          F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rn, diag, every,
+                          every, w0, w1, w2, w3, w4, w5, w6)
             if natural:
                 lu_solve(LU, piv, Rn, db)
                 theta = _scaled_norm(db, max_step) / nd

@@ -187,9 +187,10 @@ def wheelset_contact_forces(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, 
     cos(gamma) w_y - n_y w_z, w_z = z_dot + y_c roll_dot, plus a normal contact damping
     c_n [N s/m] on the approach rate along n (N + N_d >= 0).
     """
-    inc = np.empty((2, 2, NCI))
-    contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip, c_n, out, inc)
-    return apply_contact(inc, k, F, M, diag, bd0)
+    inc = np.empty((1, 2, 2, NCI))
+    contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip, c_n, out, inc,
+                       0)
+    return apply_contact(inc, 0, k, F, M, diag, bd0)
 
 
 #: fields of a wheel-rail patch's contribution (see :func:`contact_increments`)
@@ -200,10 +201,12 @@ NCI = 14
 
 @njit(cache=True)
 def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip, c_n, out,
-                       inc):
-    """The wheel-rail forces of wheelset body k, per patch [s, p] into inc (2, 2, NCI): the
-    increments :func:`apply_contact` adds to F[k] [N], M[k] [N m], the axle torque and diag
-    (the physics of :func:`wheelset_contact_forces`)."""
+                       inc, j):
+    """The wheel-rail forces of wheelset body k, per patch [s, p] into inc[j] (inc: (n, 2, 2,
+    NCI)): the increments :func:`apply_contact` adds to F[k] [N], M[k] [N m], the axle torque
+    and diag (the physics of :func:`wheelset_contact_forces`). The array and its row are
+    passed rather than a view of the row: a view is a new array whose reference count numba
+    updates atomically (see :func:`_element_forces`)."""
     i = 5 * k
     y, z, ro, ya, dw = q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4]
     yd, zd, rod, yad = qd[i], qd[i + 1], qd[i + 2], qd[i + 3]
@@ -212,7 +215,7 @@ def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip,
     contact_kernel(ctab, y, z, ro, out)
     for s in range(2):
         for p in range(2):
-            inc[s, p, C_ACT] = out[s, p, F_ACTIVE]
+            inc[j, s, p, C_ACT] = out[s, p, F_ACTIVE]
             if out[s, p, F_ACTIVE] <= 0.0:
                 continue
             gam = out[s, p, F_GAMMA]
@@ -248,128 +251,139 @@ def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip,
             p2 = sr * yc - cr * r
             n1 = cr * ny - sr * cgam
             n2 = sr * ny + cr * cgam
-            inc[s, p, C_F0] = Fc0
-            inc[s, p, C_F1] = Fc1
-            inc[s, p, C_F2] = Fc2
-            inc[s, p, C_M0] = p1 * Fc2 - p2 * Fc1
-            inc[s, p, C_M1] = p2 * Fc0 - p0 * Fc2 + Msp * n1
-            inc[s, p, C_M2] = p0 * Fc1 - p1 * Fc0 + Msp * n2
-            inc[s, p, C_RFX] = r * Fx
-            inc[s, p, C_FX] = Fx
-            inc[s, p, C_NT] = Nt
-            inc[s, p, C_GAM] = gam
-            inc[s, p, C_XI] = xi
-            inc[s, p, C_ETA] = eta
-            inc[s, p, C_FT] = Ft
+            inc[j, s, p, C_F0] = Fc0
+            inc[j, s, p, C_F1] = Fc1
+            inc[j, s, p, C_F2] = Fc2
+            inc[j, s, p, C_M0] = p1 * Fc2 - p2 * Fc1
+            inc[j, s, p, C_M1] = p2 * Fc0 - p0 * Fc2 + Msp * n1
+            inc[j, s, p, C_M2] = p0 * Fc1 - p1 * Fc0 + Msp * n2
+            inc[j, s, p, C_RFX] = r * Fx
+            inc[j, s, p, C_FX] = Fx
+            inc[j, s, p, C_NT] = Nt
+            inc[j, s, p, C_GAM] = gam
+            inc[j, s, p, C_XI] = xi
+            inc[j, s, p, C_ETA] = eta
+            inc[j, s, p, C_FT] = Ft
 
 
-@njit(cache=True, inline="always")
-def apply_contact(inc, k, F, M, diag, bd0):
-    """Add the patch contributions inc (2, 2, NCI) of :func:`contact_increments` to F[k],
-    M[k] and diag[bd0:]; returns the axle torque of the creep forces [N m]."""
+@njit(cache=True)
+def apply_contact(inc, j, k, F, M, diag, bd0):
+    """Add the patch contributions inc[j] (inc: (n, 2, 2, NCI)) of :func:`contact_increments`
+    to F[k], M[k] and diag[bd0:]; returns the axle torque of the creep forces [N m]."""
     torque = 0.0
     for s in range(2):
         bd = bd0 + DW * s
         for p in range(2):
-            if inc[s, p, C_ACT] <= 0.0:
+            if inc[j, s, p, C_ACT] <= 0.0:
                 continue
-            F[k, 0] += inc[s, p, C_F0]
-            F[k, 1] += inc[s, p, C_F1]
-            F[k, 2] += inc[s, p, C_F2]
-            M[k, 0] += inc[s, p, C_M0]
-            M[k, 1] += inc[s, p, C_M1]
-            M[k, 2] += inc[s, p, C_M2]
-            torque -= inc[s, p, C_RFX]
-            diag[bd + D_Q] += inc[s, p, C_F2]
-            diag[bd + D_Y] += inc[s, p, C_F1]
+            F[k, 0] += inc[j, s, p, C_F0]
+            F[k, 1] += inc[j, s, p, C_F1]
+            F[k, 2] += inc[j, s, p, C_F2]
+            M[k, 0] += inc[j, s, p, C_M0]
+            M[k, 1] += inc[j, s, p, C_M1]
+            M[k, 2] += inc[j, s, p, C_M2]
+            torque -= inc[j, s, p, C_RFX]
+            diag[bd + D_Q] += inc[j, s, p, C_F2]
+            diag[bd + D_Y] += inc[j, s, p, C_F1]
             diag[bd + D_NP] += 1.0
-            diag[bd + D_FX] += inc[s, p, C_FX]
-            diag[bd + D_N0 + p] = inc[s, p, C_NT]
-            diag[bd + D_GMAX] = max(diag[bd + D_GMAX], inc[s, p, C_GAM])
+            diag[bd + D_FX] += inc[j, s, p, C_FX]
+            diag[bd + D_N0 + p] = inc[j, s, p, C_NT]
+            diag[bd + D_GMAX] = max(diag[bd + D_GMAX], inc[j, s, p, C_GAM])
             if p == 0:
-                diag[bd + D_XI] = inc[s, p, C_XI]
-                diag[bd + D_ETA] = inc[s, p, C_ETA]
-                diag[bd + D_FT] = inc[s, p, C_FT]
+                diag[bd + D_XI] = inc[j, s, p, C_XI]
+                diag[bd + D_ETA] = inc[j, s, p, C_ETA]
+                diag[bd + D_FT] = inc[j, s, p, C_FT]
     return torque
 
 
-@njit(cache=True, inline="always")
-def _element_forces(e, el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI):
-    """Contribution of suspension element e: force [N] and moment [N m] on body
-    A (0:3, 3:6) and those subtracted from body B (6:9, 9:12), each in its trajectory frame
-    about its CoG; air-spring deflection [m] and force [N] (12, 13) where it has one; in
-    row e of EI (n_elements, NEI)."""
-    kind, ka, kb, sidx = el_i[e, 0], el_i[e, 1], el_i[e, 2], el_i[e, 3]
-    uA0, uA1, uA2 = el_f[e, 0], el_f[e, 1], el_f[e, 2]
-    uB0, uB1, uB2 = el_f[e, 3], el_f[e, 4], el_f[e, 5]
-    # global attachment points
-    PA0 = Rg[ka, 0] + Ab[ka, 0, 0] * uA0 + Ab[ka, 0, 1] * uA1 + Ab[ka, 0, 2] * uA2
-    PA1 = Rg[ka, 1] + Ab[ka, 1, 0] * uA0 + Ab[ka, 1, 1] * uA1 + Ab[ka, 1, 2] * uA2
-    PA2 = Rg[ka, 2] + Ab[ka, 2, 0] * uA0 + Ab[ka, 2, 1] * uA1 + Ab[ka, 2, 2] * uA2
-    PB0 = Rg[kb, 0] + Ab[kb, 0, 0] * uB0 + Ab[kb, 0, 1] * uB1 + Ab[kb, 0, 2] * uB2
-    PB1 = Rg[kb, 1] + Ab[kb, 1, 0] * uB0 + Ab[kb, 1, 1] * uB1 + Ab[kb, 1, 2] * uB2
-    PB2 = Rg[kb, 2] + Ab[kb, 2, 0] * uB0 + Ab[kb, 2, 1] * uB1 + Ab[kb, 2, 2] * uB2
-    g0, g1, g2 = PB0 - PA0, PB1 - PA1, PB2 - PA2
-    d0 = Ab[ka, 0, 0] * g0 + Ab[ka, 1, 0] * g1 + Ab[ka, 2, 0] * g2
-    d1 = Ab[ka, 0, 1] * g0 + Ab[ka, 1, 1] * g1 + Ab[ka, 2, 1] * g2
-    d2 = Ab[ka, 0, 2] * g0 + Ab[ka, 1, 2] * g1 + Ab[ka, 2, 2] * g2
-    # arms in the frames (small-rotation velocities of the points)
-    aA0 = Arel[ka, 0, 0] * uA0 + Arel[ka, 0, 1] * uA1 + Arel[ka, 0, 2] * uA2
-    aA1 = Arel[ka, 1, 0] * uA0 + Arel[ka, 1, 1] * uA1 + Arel[ka, 1, 2] * uA2
-    aA2 = Arel[ka, 2, 0] * uA0 + Arel[ka, 2, 1] * uA1 + Arel[ka, 2, 2] * uA2
-    aB0 = Arel[kb, 0, 0] * uB0 + Arel[kb, 0, 1] * uB1 + Arel[kb, 0, 2] * uB2
-    aB1 = Arel[kb, 1, 0] * uB0 + Arel[kb, 1, 1] * uB1 + Arel[kb, 1, 2] * uB2
-    aB2 = Arel[kb, 2, 0] * uB0 + Arel[kb, 2, 1] * uB1 + Arel[kb, 2, 2] * uB2
-    wx, wy, wz = W[ka, 2], W[ka, 3], W[ka, 4]
-    vA0 = wy * aA2 - wz * aA1
-    vA1 = W[ka, 0] + wz * aA0 - wx * aA2
-    vA2 = W[ka, 1] + wx * aA1 - wy * aA0
-    wx, wy, wz = W[kb, 2], W[kb, 3], W[kb, 4]
-    v0 = wy * aB2 - wz * aB1 - vA0
-    v1 = W[kb, 0] + wz * aB0 - wx * aB2 - vA1
-    v2 = W[kb, 1] + wx * aB1 - wy * aB0 - vA2
-    dd0 = Arel[ka, 0, 0] * v0 + Arel[ka, 1, 0] * v1 + Arel[ka, 2, 0] * v2
-    dd1 = Arel[ka, 0, 1] * v0 + Arel[ka, 1, 1] * v1 + Arel[ka, 2, 1] * v2
-    dd2 = Arel[ka, 0, 2] * v0 + Arel[ka, 1, 2] * v1 + Arel[ka, 2, 2] * v2
-    f0 = 0.0
-    f1 = 0.0
-    f2 = 0.0
-    if kind == 0:
-        f0 = el_f[e, 6] * d0 + el_f[e, 9] * dd0 + el_f[e, 12]
-        f1 = el_f[e, 7] * d1 + el_f[e, 10] * dd1 + el_f[e, 13]
-        f2 = el_f[e, 8] * d2 + el_f[e, 11] * dd2 + el_f[e, 14]
-        if sidx >= 0:
-            f2 += F_AS[sidx] + k_AS[sidx] * d2
-            EI[e, 12] = d2
-            EI[e, 13] = F_AS[sidx] + k_AS[sidx] * d2 + el_f[e, 11] * dd2
-    else:  # lateral bump stop with clearance
-        gap = el_f[e, 15]
-        if d1 > gap:
-            f1 = el_f[e, 7] * (d1 - gap)
-        elif d1 < -gap:
-            f1 = el_f[e, 7] * (d1 + gap)
-    # force on A in A's frame
-    fA0 = Arel[ka, 0, 0] * f0 + Arel[ka, 0, 1] * f1 + Arel[ka, 0, 2] * f2
-    fA1 = Arel[ka, 1, 0] * f0 + Arel[ka, 1, 1] * f1 + Arel[ka, 1, 2] * f2
-    fA2 = Arel[ka, 2, 0] * f0 + Arel[ka, 2, 1] * f1 + Arel[ka, 2, 2] * f2
-    EI[e, 0] = fA0
-    EI[e, 1] = fA1
-    EI[e, 2] = fA2
-    EI[e, 3] = aA1 * fA2 - aA2 * fA1
-    EI[e, 4] = aA2 * fA0 - aA0 * fA2
-    EI[e, 5] = aA0 * fA1 - aA1 * fA0
-    # -f on B at P_A, as a vector: f_B = -A_B^T A_A f_A; arm from B's CoG in B's frame
-    _frame_transfer(A, ka, kb, fA0, fA1, fA2, fB)
-    e0, e1, e2 = PA0 - Rg[kb, 0], PA1 - Rg[kb, 1], PA2 - Rg[kb, 2]
-    r0_ = A[kb, 0, 0] * e0 + A[kb, 1, 0] * e1 + A[kb, 2, 0] * e2
-    r1_ = A[kb, 0, 1] * e0 + A[kb, 1, 1] * e1 + A[kb, 2, 1] * e2
-    r2_ = A[kb, 0, 2] * e0 + A[kb, 1, 2] * e1 + A[kb, 2, 2] * e2
-    EI[e, 6] = fB[0]
-    EI[e, 7] = fB[1]
-    EI[e, 8] = fB[2]
-    EI[e, 9] = r1_ * fB[2] - r2_ * fB[1]
-    EI[e, 10] = r2_ * fB[0] - r0_ * fB[2]
-    EI[e, 11] = r0_ * fB[1] - r1_ * fB[0]
+@njit(cache=True)
+def _element_forces(el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI, fresh, need):
+    """Contribution of each suspension element e whose bodies' equations are needed and one of
+    which is ``fresh``: force [N] and moment [N m] on body A (0:3, 3:6) and those subtracted
+    from body B (6:9, 9:12), each in its trajectory frame about its CoG; air-spring deflection
+    [m] and force [N] (12, 13) where it has one; in row e of EI (n_elements, NEI). One call
+    for all elements, without calls inside: numba updates the reference counts of a
+    function's array arguments at every call (atomic operations that cost more than an
+    element's arithmetic) and removes them only in such leaf functions."""
+    for e in range(el_i.shape[0]):
+        kind, ka, kb, sidx = el_i[e, 0], el_i[e, 1], el_i[e, 2], el_i[e, 3]
+        if not ((need[ka] or need[kb]) and (fresh[ka] or fresh[kb])):
+            continue
+        uA0, uA1, uA2 = el_f[e, 0], el_f[e, 1], el_f[e, 2]
+        uB0, uB1, uB2 = el_f[e, 3], el_f[e, 4], el_f[e, 5]
+        # global attachment points
+        PA0 = Rg[ka, 0] + Ab[ka, 0, 0] * uA0 + Ab[ka, 0, 1] * uA1 + Ab[ka, 0, 2] * uA2
+        PA1 = Rg[ka, 1] + Ab[ka, 1, 0] * uA0 + Ab[ka, 1, 1] * uA1 + Ab[ka, 1, 2] * uA2
+        PA2 = Rg[ka, 2] + Ab[ka, 2, 0] * uA0 + Ab[ka, 2, 1] * uA1 + Ab[ka, 2, 2] * uA2
+        PB0 = Rg[kb, 0] + Ab[kb, 0, 0] * uB0 + Ab[kb, 0, 1] * uB1 + Ab[kb, 0, 2] * uB2
+        PB1 = Rg[kb, 1] + Ab[kb, 1, 0] * uB0 + Ab[kb, 1, 1] * uB1 + Ab[kb, 1, 2] * uB2
+        PB2 = Rg[kb, 2] + Ab[kb, 2, 0] * uB0 + Ab[kb, 2, 1] * uB1 + Ab[kb, 2, 2] * uB2
+        g0, g1, g2 = PB0 - PA0, PB1 - PA1, PB2 - PA2
+        d0 = Ab[ka, 0, 0] * g0 + Ab[ka, 1, 0] * g1 + Ab[ka, 2, 0] * g2
+        d1 = Ab[ka, 0, 1] * g0 + Ab[ka, 1, 1] * g1 + Ab[ka, 2, 1] * g2
+        d2 = Ab[ka, 0, 2] * g0 + Ab[ka, 1, 2] * g1 + Ab[ka, 2, 2] * g2
+        # arms in the frames (small-rotation velocities of the points)
+        aA0 = Arel[ka, 0, 0] * uA0 + Arel[ka, 0, 1] * uA1 + Arel[ka, 0, 2] * uA2
+        aA1 = Arel[ka, 1, 0] * uA0 + Arel[ka, 1, 1] * uA1 + Arel[ka, 1, 2] * uA2
+        aA2 = Arel[ka, 2, 0] * uA0 + Arel[ka, 2, 1] * uA1 + Arel[ka, 2, 2] * uA2
+        aB0 = Arel[kb, 0, 0] * uB0 + Arel[kb, 0, 1] * uB1 + Arel[kb, 0, 2] * uB2
+        aB1 = Arel[kb, 1, 0] * uB0 + Arel[kb, 1, 1] * uB1 + Arel[kb, 1, 2] * uB2
+        aB2 = Arel[kb, 2, 0] * uB0 + Arel[kb, 2, 1] * uB1 + Arel[kb, 2, 2] * uB2
+        wx, wy, wz = W[ka, 2], W[ka, 3], W[ka, 4]
+        vA0 = wy * aA2 - wz * aA1
+        vA1 = W[ka, 0] + wz * aA0 - wx * aA2
+        vA2 = W[ka, 1] + wx * aA1 - wy * aA0
+        wx, wy, wz = W[kb, 2], W[kb, 3], W[kb, 4]
+        v0 = wy * aB2 - wz * aB1 - vA0
+        v1 = W[kb, 0] + wz * aB0 - wx * aB2 - vA1
+        v2 = W[kb, 1] + wx * aB1 - wy * aB0 - vA2
+        dd0 = Arel[ka, 0, 0] * v0 + Arel[ka, 1, 0] * v1 + Arel[ka, 2, 0] * v2
+        dd1 = Arel[ka, 0, 1] * v0 + Arel[ka, 1, 1] * v1 + Arel[ka, 2, 1] * v2
+        dd2 = Arel[ka, 0, 2] * v0 + Arel[ka, 1, 2] * v1 + Arel[ka, 2, 2] * v2
+        f0 = 0.0
+        f1 = 0.0
+        f2 = 0.0
+        if kind == 0:
+            f0 = el_f[e, 6] * d0 + el_f[e, 9] * dd0 + el_f[e, 12]
+            f1 = el_f[e, 7] * d1 + el_f[e, 10] * dd1 + el_f[e, 13]
+            f2 = el_f[e, 8] * d2 + el_f[e, 11] * dd2 + el_f[e, 14]
+            if sidx >= 0:
+                f2 += F_AS[sidx] + k_AS[sidx] * d2
+                EI[e, 12] = d2
+                EI[e, 13] = F_AS[sidx] + k_AS[sidx] * d2 + el_f[e, 11] * dd2
+        else:  # lateral bump stop with clearance
+            gap = el_f[e, 15]
+            if d1 > gap:
+                f1 = el_f[e, 7] * (d1 - gap)
+            elif d1 < -gap:
+                f1 = el_f[e, 7] * (d1 + gap)
+        # force on A in A's frame
+        fA0 = Arel[ka, 0, 0] * f0 + Arel[ka, 0, 1] * f1 + Arel[ka, 0, 2] * f2
+        fA1 = Arel[ka, 1, 0] * f0 + Arel[ka, 1, 1] * f1 + Arel[ka, 1, 2] * f2
+        fA2 = Arel[ka, 2, 0] * f0 + Arel[ka, 2, 1] * f1 + Arel[ka, 2, 2] * f2
+        EI[e, 0] = fA0
+        EI[e, 1] = fA1
+        EI[e, 2] = fA2
+        EI[e, 3] = aA1 * fA2 - aA2 * fA1
+        EI[e, 4] = aA2 * fA0 - aA0 * fA2
+        EI[e, 5] = aA0 * fA1 - aA1 * fA0
+        # -f on B at P_A, as a vector: f_B = -A_B^T A_A f_A; arm from B's CoG in B's frame
+        # (_frame_transfer written out: no calls here, see residual_core)
+        for c in range(3):
+            gc = 0.0
+            for a in range(3):
+                gc += A[kb, a, c] * (A[ka, a, 0] * fA0 + A[ka, a, 1] * fA1 + A[ka, a, 2] * fA2)
+            fB[c] = gc
+        e0, e1, e2 = PA0 - Rg[kb, 0], PA1 - Rg[kb, 1], PA2 - Rg[kb, 2]
+        r0_ = A[kb, 0, 0] * e0 + A[kb, 1, 0] * e1 + A[kb, 2, 0] * e2
+        r1_ = A[kb, 0, 1] * e0 + A[kb, 1, 1] * e1 + A[kb, 2, 1] * e2
+        r2_ = A[kb, 0, 2] * e0 + A[kb, 1, 2] * e1 + A[kb, 2, 2] * e2
+        EI[e, 6] = fB[0]
+        EI[e, 7] = fB[1]
+        EI[e, 8] = fB[2]
+        EI[e, 9] = r1_ * fB[2] - r2_ * fB[1]
+        EI[e, 10] = r2_ * fB[0] - r0_ * fB[2]
+        EI[e, 11] = r0_ * fB[1] - r1_ * fB[0]
 
 
 @njit(cache=True)
@@ -445,12 +459,11 @@ def residual_core(
             F[k, 1] += Fg[k, 0]
             F[k, 2] += Fg[k, 1]
     # suspension elements
+    _element_forces(el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI, fresh, need)
     for e in range(el_i.shape[0]):
         ka, kb, sidx = el_i[e, 1], el_i[e, 2], el_i[e, 3]
         if not (need[ka] or need[kb]):
             continue
-        if fresh[ka] or fresh[kb]:
-            _element_forces(e, el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI)
         if sidx >= 0 and el_i[e, 0] == 0:
             diag[D_SPRING + sidx] = EI[e, 12]
             diag[D_SPRING + 4 + sidx] = EI[e, 13]
@@ -493,8 +506,8 @@ def residual_core(
         M[k, 2] -= Iy * Om * qd[i + 2]
         if fresh[k]:
             contact_increments(q, qd, k, kappa[k], V, Vr, ctab, r0, creep_law, mu, G, slip, c_n,
-                               out, CI[j])
-        axle[j] = apply_contact(CI[j], k, F, M, diag, DW * 2 * j)
+                               out, CI, j)
+        axle[j] = apply_contact(CI, j, k, F, M, diag, DW * 2 * j)
     for k in range(NB):
         for a in range(3):
             diag[D_BODY + 3 * k + a] = F[k, a]

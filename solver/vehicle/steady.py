@@ -104,13 +104,17 @@ def _fixed_jac(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb
 @njit(cache=True)
 def full_newton_kernel(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
                        k_AS, ctab, r0, creep_law, mu, G, h, tol_f, tol_x, max_step, max_iter,
-                       refresh, max_halvings, pidx, scale, F_y, accept_f, stall, info):
+                       refresh, max_halvings, pidx, scale, F_y, accept_f, stall, info, J,
+                       reuse):
     """Compiled :func:`solver.numerics.newton.newton` (fresh Jacobian, step limit, halvings,
     Levenberg-Marquardt fallback) on the residual, in place on x; rows ``pidx`` are replaced
     by ``scale * x[i]`` (coordinates held by the rig) and ``F_y`` is added to equation 0.
     ``stall`` > 0: give up (message code 4) after that many iterations in a row without
     max |R| falling below 0.9 of its best value (0: never; the Python twin has no such exit).
     Not converged but max |R| <= accept_f and x finite: accepted (flag info[5] = 1).
+    ``J`` (n, n): the Jacobian, computed at x unless ``reuse`` (then the one passed in is
+    taken, as a modified Newton does, and refreshed on slow contraction or a failed line
+    search); on return the last one computed or used.
     info: [converged, iterations, jacobians, max |R|, worst, accepted, message code]."""
     n = x.size
     r = np.empty(n)
@@ -118,13 +122,15 @@ def full_newton_kernel(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, e
     xn = np.empty(n)
     dx = np.empty(n)
     diag = np.empty(NDIAG)
-    J = np.empty((n, n))
     _fixed_res(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
                ctab, r0, creep_law, mu, G, pidx, scale, F_y, r, diag)
-    _fixed_jac(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
-               ctab, r0, creep_law, mu, G, h, pidx, scale, J)
-    nj = 1
-    fresh = True
+    nj = 0
+    fresh = False
+    if not reuse:
+        _fixed_jac(x, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
+                   k_AS, ctab, r0, creep_law, mu, G, h, pidx, scale, J)
+        nj = 1
+        fresh = True
     nr = np.max(np.abs(r))
     code = 3
     conv = False
@@ -395,21 +401,26 @@ class QuasiStaticModel:
                    tol_x: np.ndarray, max_step: np.ndarray | None = None, max_iter: int = 40,
                    accept_f: float = -1.0, pidx: np.ndarray | None = None, scale: float = 0.0,
                    F_y: float = 0.0, F_AS=None, k_AS=None, q_n=None, qd_n=None,
-                   h_v: float | None = None, alpha: float = 1.0, stall: int = 0
-                   ) -> NewtonResult:
-        """Compiled :func:`solver.numerics.newton.newton` from q0 (fresh Jacobian; see
-        :func:`full_newton_kernel`, also for ``stall``); returns the NewtonResult (J None),
-        raises nothing."""
+                   h_v: float | None = None, alpha: float = 1.0, stall: int = 0,
+                   J: np.ndarray | None = None, reuse: bool = False) -> NewtonResult:
+        """Compiled :func:`solver.numerics.newton.newton` from q0 (see
+        :func:`full_newton_kernel`, also for ``stall``): a fresh Jacobian, or with ``reuse``
+        the one in ``J`` (NQ, NQ), which then holds the last Jacobian on return; returns the
+        NewtonResult (J None), raises nothing."""
         x = np.array(q0, dtype=float)
         qn, qdn, ih = self._rates(x, q_n, qd_n, h_v, alpha)
         info = np.zeros(7)
         ms = np.full(NQ, np.inf) if max_step is None else max_step
-        tx = np.broadcast_to(np.asarray(tol_x, dtype=float), (NQ,)).copy()
+        tx = (np.full(NQ, float(tol_x)) if np.ndim(tol_x) == 0
+              else np.broadcast_to(np.asarray(tol_x, dtype=float), (NQ,)).copy())
         pi = np.zeros(0, np.int64) if pidx is None else np.asarray(pidx, np.int64)
+        if J is None:
+            J, reuse = np.empty((NQ, NQ)), False
         try:
             full_newton_kernel(x, qn, qdn, ih, *self._args(frames, F_AS, k_AS)[:16], _FD_STEP,
                                float(tol_f), tx, ms, int(max_iter), 0.25, 10, pi, float(scale),
-                               float(F_y), float(accept_f), int(stall), info)
+                               float(F_y), float(accept_f), int(stall), info, J,
+                               bool(reuse))
         except np.linalg.LinAlgError:  # exactly singular Jacobian
             return NewtonResult(x, False, int(info[1]), int(info[2]), float(info[3]),
                                 int(info[4]), None, NEWTON_MESSAGES[1])

@@ -90,7 +90,7 @@ def test_mass_balance_rows_equal_the_per_row_balance():
     {"solver.exchange": "explicit", "solver.coupling_iterations": 2},
     # whole curve: a handed-back step ends on a progress block, the next hands back at once
     {"scenario.s_end": None, "solver.rates": "paper"},
-    {"solver.air_method": "rodas3"},
+    {"solver.air_method": "rk4"},  # the paper's air integrator (rodas3 is the default)
     {"lv.dead_zone_deg": 2.0, "air.fault.vent_spring": 2, "air.fault.t_start": 3.0},
 ])
 def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, settings):

@@ -12,8 +12,9 @@ from solver.track import single_curve
 
 def _run(h_v: float, h_a: float = 1e-3, iters: int = 0, offsets=(1.0, -1.0, -1.0, 1.0),
          exchange: str = "controlled", rates: str = "bdf2"):
-    # fixed steps (no step control), so that h_v alone sets the error
+    # fixed steps (no step control), so that h_v alone sets the error; the paper's RK4 at h_a
     sc = load_scenario(SAMPLES / "single_curve_r160.toml", **{"solver.exchange": exchange,
+        "solver.air_method": "rk4",
         "solver.h_v_max": h_v, "solver.h_v_transition": h_v, "solver.h_v_min": h_v / 64,
         "solver.h_a": h_a, "solver.coupling_iterations": iters, "lv.offset_deg": list(offsets),
         "solver.rates": rates, "solver.step_tol": 0.0})
