@@ -238,7 +238,7 @@ class ContactPatches:
 # --------------------------------------------------------------------------- run time (compiled)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
                    out: np.ndarray) -> None:
     """Elastic contact of one wheelset from its table (compiled).
@@ -291,40 +291,41 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
             dyc = (P[i + 1, side, p, 3] - P[i, side, p, 3]) / arrays.dy
             dg = (P[i + 1, side, p, 0] - P[i, side, p, 0]) / arrays.dy
             d = dv * cg + sg * r * (roll - pr)
-            o = out[side, p]
-            o[3] = gam
-            o[4] = r
-            o[5] = yc
+            # out[side, p, k] written directly: a view of the row is a new array whose
+            # reference count numba updates atomically
+            out[side, p, 3] = gam
+            out[side, p, 4] = r
+            out[side, p, 5] = yc
             for k in range(4):
-                o[8 + k] = (1.0 - w) * P[i, side, p, 7 + k] + w * P[i + 1, side, p, 7 + k]
+                out[side, p, 8 + k] = (1.0 - w) * P[i, side, p, 7 + k] + w * P[i + 1, side, p, 7 + k]
             if d > 0.0:
                 sd = math.sqrt(d)
                 N = KH * d * sd
                 c = N ** (1.0 / 3.0)
-                o[0] = 1.0
-                o[1] = d
-                o[2] = N
-                o[6] = aa * c
-                o[7] = ab * c
-                o[12] = 1.5 * KH * sd * cg
-                o[14] = 1.5 * KH * sd * (sg * r - cg * yc)
+                out[side, p, 0] = 1.0
+                out[side, p, 1] = d
+                out[side, p, 2] = N
+                out[side, p, 6] = aa * c
+                out[side, p, 7] = ab * c
+                out[side, p, 12] = 1.5 * KH * sd * cg
+                out[side, p, 14] = 1.5 * KH * sd * (sg * r - cg * yc)
                 ddv = dzr + dpr * yc + (pr - roll) * dyc - dg
                 dgam = (P[i + 1, side, p, 1] - P[i, side, p, 1]) / arrays.dy
                 dKH = (P[i + 1, side, p, 4] - P[i, side, p, 4]) / arrays.dy
                 dr = (P[i + 1, side, p, 2] - P[i, side, p, 2]) / arrays.dy
                 dlat = sgn * ((math.cos(gam) * dgam * r + math.sin(gam) * dr) * (roll - pr)
                               - math.sin(gam) * r * dpr)
-                o[13] = dKH * d * sd + 1.5 * KH * sd * (ddv * cg - dv * math.sin(gam) * dgam
+                out[side, p, 13] = dKH * d * sd + 1.5 * KH * sd * (ddv * cg - dv * math.sin(gam) * dgam
                                                        + dlat)
             else:
-                o[0] = 0.0
-                o[1] = 0.0
-                o[2] = 0.0
-                o[6] = 0.0
-                o[7] = 0.0
-                o[12] = 0.0
-                o[13] = 0.0
-                o[14] = 0.0
+                out[side, p, 0] = 0.0
+                out[side, p, 1] = 0.0
+                out[side, p, 2] = 0.0
+                out[side, p, 6] = 0.0
+                out[side, p, 7] = 0.0
+                out[side, p, 12] = 0.0
+                out[side, p, 13] = 0.0
+                out[side, p, 14] = 0.0
 
 
 def wheelset_contact(table: ContactTable, y: float, z: float, roll: float) -> ContactPatches:

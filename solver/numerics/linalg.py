@@ -13,7 +13,7 @@ from numba import njit
 __all__ = ["lu_factor", "lu_solve"]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def lu_factor(LU, piv):
     """In-place LU factorisation of the square ``LU`` with partial pivoting (row swaps in
     ``piv``); returns False if a pivot is zero or not finite."""
@@ -43,7 +43,7 @@ def lu_factor(LU, piv):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def lu_solve(LU, piv, b, x):
     """Solve LU x = b for the first n entries (LU, piv from :func:`lu_factor`); ``x`` may be
     ``b`` itself (solve in place)."""

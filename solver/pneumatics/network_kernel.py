@@ -110,7 +110,27 @@ KB = 32  # RK4 steps per block of precomputed input-dependent values
 
 @njit(cache=True, error_model="numpy")
 def _compressor_flow(P_to, tab_x, tab_y, t, n):
-    return np.interp(P_to, tab_x[t, :n], tab_y[t, :n])
+    """np.interp(P_to, tab_x[t, :n], tab_y[t, :n]) written out with numpy's steps and edge
+    cases (the same bits), without the arrays np.interp creates: the kernel that calls it
+    runs without reference counting."""
+    if n == 1 or P_to < tab_x[t, 0]:
+        return tab_y[t, 0]
+    if math.isnan(P_to):
+        return P_to
+    if P_to >= tab_x[t, n - 1]:
+        return tab_y[t, n - 1]
+    j = 0
+    while j < n - 2 and tab_x[t, j + 1] <= P_to:
+        j += 1
+    if tab_x[t, j] == P_to:
+        return tab_y[t, j]
+    slope = (tab_y[t, j + 1] - tab_y[t, j]) / (tab_x[t, j + 1] - tab_x[t, j])
+    r = slope * (P_to - tab_x[t, j]) + tab_y[t, j]
+    if math.isnan(r):
+        r = slope * (P_to - tab_x[t, j + 1]) + tab_y[t, j + 1]
+        if math.isnan(r) and tab_y[t, j] == tab_y[t, j + 1]:
+            r = tab_y[t, j]
+    return r
 
 
 @njit(cache=True, error_model="numpy")
@@ -120,18 +140,20 @@ def _node_T(P_n, T_n, rho_n, R_gas):
     return T_n if rho_n < 0.0 else P_n / (rho_n * R_gas)
 
 
-@njit(cache=True, error_model="numpy")
-def _input_block(VB, LB, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, link_i, link_f,
-                 tab_x, tab_y, tab_n):
+@njit(cache=True, error_model="numpy", _nrt=False)
+def _input_block(VB, LB, r0, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, link_i,
+                 link_f, tab_x, tab_y, tab_n):
     """Everything that depends on the inputs only, at the stage times of RK4 steps k0 ..
-    k0 + kb - 1: row m of ``VB`` (volumes [m^3]) and ``LB`` (per link: q_ref [kg/s] or
+    k0 + kb - 1: row r0 + m of ``VB`` (volumes [m^3]) and ``LB`` (per link: q_ref [kg/s] or
     spool areas [m^2], open path) at t_n + (k0 + m/2) h (the stage times (k + c) h, c = 0,
     1/2, 1; computed as (k + c)/n_sub like the stages themselves); kb = 0: one row, at u_np1.
-    One loop per volume or link over the times, called once per block of steps."""
+    One loop per volume or link over the times, called once per block of steps. (The row
+    offset r0 is passed rather than a view VB[r0:]: a view is released before the caller
+    ends, which keeps numba from dropping the caller's reference-count updates.)"""
     nm = 2 * kb + 1 if kb > 0 else 1
     for i in range(vol_i.shape[0]):
         for m in range(nm):
-            VB[m, i] = vol_f[i, 0]  # rigid
+            VB[r0 + m, i] = vol_f[i, 0]  # rigid
         if vol_i[i, 0] < 0:
             continue
         j = vol_i[i, 1]
@@ -144,7 +166,7 @@ def _input_block(VB, LB, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, li
                     V = V * xv + sh_y[i, n]
             else:
                 V = shape_value_row(vol_i[i, 0], sh_x, sh_y, i, vol_i[i, 2], xv)
-            VB[m, i] = V
+            VB[r0 + m, i] = V
     for l in range(link_i.shape[0]):
         kind = link_i[l, 0]
         j = link_i[l, 4]
@@ -158,16 +180,16 @@ def _input_block(VB, LB, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, li
                 if abs(uj) > link_f[l, 0]:
                     t = link_i[l, 5]
                     q_ref = lv_reference_flow_row(uj, tab_x, tab_y, t, tab_n[t], link_f[l, 0])
-                LB[m, 3 * l] = q_ref
+                LB[r0 + m, 3 * l] = q_ref
             elif kind == MASS_SOURCE:
-                LB[m, 3 * l] = link_f[l, 0] * uj
+                LB[r0 + m, 3 * l] = link_f[l, 0] * uj
             elif kind == PROP_VALVE:
-                LB[m, 3 * l], LB[m, 3 * l + 1] = spool_areas(uj, link_f[l, 1], link_f[l, 2],
+                LB[r0 + m, 3 * l], LB[r0 + m, 3 * l + 1] = spool_areas(uj, link_f[l, 1], link_f[l, 2],
                                                              link_f[l, 3])
-            LB[m, 3 * l + 2] = 1.0 if uj > 0.0 else 0.0  # three-port: the open path
+            LB[r0 + m, 3 * l + 2] = 1.0 if uj > 0.0 else 0.0  # three-port: the open path
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
             tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T, rho, xs, VB, LB, mode):
     """MODE_ADVANCE: ``n_sub`` RK4 steps of H/n_sub [s] on ``yc`` in place (inputs linear from
@@ -197,11 +219,11 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
     for k in range(n_sub + 1):
         last = k == n_sub
         if last:
-            _input_block(VB[mb:], LB[mb:], 0, 0, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y,
+            _input_block(VB, LB, mb, 0, 0, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y,
                          link_i, link_f, tab_x, tab_y, tab_n)
         elif k % KB == 0:
             k0 = k
-            _input_block(VB, LB, k0, min(KB, n_sub - k0), n_sub, u_n, u_np1, vol_i, vol_f,
+            _input_block(VB, LB, 0, k0, min(KB, n_sub - k0), n_sub, u_n, u_np1, vol_i, vol_f,
                          sh_x, sh_y, link_i, link_f, tab_x, tab_y, tab_n)
         for st in range(1 if last else 4):
             # row of the stage inputs at t_n + (k + c) h, c = 0, 1/2, 1/2, 1

@@ -79,17 +79,18 @@ def lever_geometry(p: VehicleParams) -> np.ndarray:
     return np.array(rows, dtype=np.float64)
 
 
-@njit(cache=True)
-def _pose(q, O, A, body, k, Rg, Ab):
-    """CoG (global) and body axes of body k (0 carbody, 1, 2 bogies) into Rg (3), Ab (3, 3)."""
+@njit(cache=True, _nrt=False)
+def _pose(q, O, A, body, k, Rg, Ab, Arel):
+    """CoG (global) and body axes of body k (0 carbody, 1, 2 bogies) into Rg (3), Ab (3, 3);
+    Arel (1, 3, 3) is work space."""
     i = 5 * k
-    Arel = np.empty((3, 3))
-    _rot(q[i + 2], q[i + 3], q[i + 4], Arel)
+    _rot(q[i + 2], q[i + 3], q[i + 4], Arel, 0)
     hz = body[k, 4] + q[i + 1]
     for a in range(3):
         Rg[a] = O[k, a] + A[k, a, 1] * q[i] + A[k, a, 2] * hz
         for b in range(3):
-            Ab[a, b] = A[k, a, 0] * Arel[0, b] + A[k, a, 1] * Arel[1, b] + A[k, a, 2] * Arel[2, b]
+            Ab[a, b] = (A[k, a, 0] * Arel[0, 0, b] + A[k, a, 1] * Arel[0, 1, b]
+                        + A[k, a, 2] * Arel[0, 2, b])
 
 
 @njit(cache=True)
@@ -100,10 +101,12 @@ def suspension_kinematics(q, O, A, body, sg, lg, d_A, theta):
     Ac = np.empty((3, 3))
     Rb = np.empty(3)
     Abg = np.empty((3, 3))
-    _pose(q, O, A, body, 0, Rc, Ac)
+    Arel = np.empty((1, 3, 3))
+    D = np.empty(3)
+    _pose(q, O, A, body, 0, Rc, Ac, Arel)
     for j in range(4):
         kb = int(sg[j, 0])
-        _pose(q, O, A, body, kb, Rb, Abg)
+        _pose(q, O, A, body, kb, Rb, Abg, Arel)
         # air spring: d = A_c^T (P_B - P_A), d_A = d_z
         dz = 0.0
         for a in range(3):
@@ -113,8 +116,8 @@ def suspension_kinematics(q, O, A, body, sg, lg, d_A, theta):
         d_A[j] = dz
         # levelling valve: rod point in carbody axes relative to the pivot
         kb = int(lg[j, 0])
-        _pose(q, O, A, body, kb, Rb, Abg)
-        D = np.zeros(3)
+        _pose(q, O, A, body, kb, Rb, Abg, Arel)
+        D[0], D[1], D[2] = 0.0, 0.0, 0.0
         for a in range(3):
             Pr = Rb[a] + Abg[a, 0] * lg[j, 4] + Abg[a, 1] * lg[j, 5] + Abg[a, 2] * lg[j, 6]
             Pv = Rc[a] + Ac[a, 0] * lg[j, 1] + Ac[a, 1] * lg[j, 2] + Ac[a, 2] * lg[j, 3]
@@ -132,16 +135,16 @@ def suspension_kinematics(q, O, A, body, sg, lg, d_A, theta):
 def body_poses(q, O, A, body, Rg, Ab):
     """Global pose of the seven bodies at state q: CoG positions Rg (7, 3) [m] and rotation
     matrices Ab (7, 3, 3) (columns = body axes in global coordinates)."""
-    Arel = np.empty((3, 3))
+    Arel = np.empty((1, 3, 3))
     for k in range(7):
         i = 5 * k
         if k < 3:
-            _rot(q[i + 2], q[i + 3], q[i + 4], Arel)
+            _rot(q[i + 2], q[i + 3], q[i + 4], Arel, 0)
         else:
-            _rot(q[i + 2], 0.0, q[i + 3], Arel)
+            _rot(q[i + 2], 0.0, q[i + 3], Arel, 0)
         hz = body[k, 4] + q[i + 1]
         for a in range(3):
             Rg[k, a] = O[k, a] + A[k, a, 1] * q[i] + A[k, a, 2] * hz
             for b in range(3):
-                Ab[k, a, b] = (A[k, a, 0] * Arel[0, b] + A[k, a, 1] * Arel[1, b]
-                               + A[k, a, 2] * Arel[2, b])
+                Ab[k, a, b] = (A[k, a, 0] * Arel[0, 0, b] + A[k, a, 1] * Arel[0, 1, b]
+                               + A[k, a, 2] * Arel[0, 2, b])

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from ..numerics.linalg import lu_factor, lu_solve
-from .quasistatic import NB, NCI, NDIAG, NEI, jacobian_kernel, residual_core
+from .quasistatic import NB, NCI, NDIAG, NEI, NF, jacobian_kernel, residual_core
 
 __all__ = ["newton_kernel"]
 
@@ -70,10 +70,12 @@ def newton_kernel(
     w0, w1 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3))
     w2, w3, w4 = np.empty((NB, 3)), np.empty((NB, 5)), np.empty((NB, 2))
     w5, w6 = np.empty((el_i.shape[0], NEI)), np.empty((4, 2, 2, NCI))
+    x0, x1, x2, x3 = np.empty(n), np.empty((NB, 3)), np.empty((NB, 3)), np.empty(4)
+    x4, x5 = np.empty(3), np.empty((2, 2, NF))
     nj = 0
     residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
                   ctab, r0, creep_law, mu, G, slip, c_n, Rv, diag, every, every, w0, w1, w2, w3,
-                  w4, w5, w6)
+                  w4, w5, w6, x0, x1, x2, x3, x4, x5)
     fresh = False
     if state[0] == 0:
         jacobian_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
@@ -128,7 +130,7 @@ def newton_kernel(
                 qn_[i] = q[i] + lam * dx[i]
             residual_core(qn_, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
                           F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rn, diag, every,
-                          every, w0, w1, w2, w3, w4, w5, w6)
+                          every, w0, w1, w2, w3, w4, w5, w6, x0, x1, x2, x3, x4, x5)
             if natural:
                 lu_solve(LU, piv, Rn, db)
                 theta = _scaled_norm(db, max_step) / nd

@@ -118,24 +118,24 @@ NF = len(OUT_FIELDS)
 F_ACTIVE, F_DELTA, F_N, F_GAMMA, F_R, F_YC, F_A, F_B, F_C11, F_C22, F_C23, F_C33 = range(12)
 
 
-@njit(cache=True)
-def _rot_into(roll, pitch, yaw, R):
-    """R = Rz(yaw) Ry(pitch) Rx(roll)."""
+@njit(cache=True, _nrt=False)
+def _rot_into(roll, pitch, yaw, R, k):
+    """R[k] = Rz(yaw) Ry(pitch) Rx(roll) (the array and its row, not a view of the row)."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
-    R[0, 0] = cy * cp
-    R[0, 1] = cy * sp * sr - sy * cr
-    R[0, 2] = cy * sp * cr + sy * sr
-    R[1, 0] = sy * cp
-    R[1, 1] = sy * sp * sr + cy * cr
-    R[1, 2] = sy * sp * cr - cy * sr
-    R[2, 0] = -sp
-    R[2, 1] = cp * sr
-    R[2, 2] = cp * cr
+    R[k, 0, 0] = cy * cp
+    R[k, 0, 1] = cy * sp * sr - sy * cr
+    R[k, 0, 2] = cy * sp * cr + sy * sr
+    R[k, 1, 0] = sy * cp
+    R[k, 1, 1] = sy * sp * sr + cy * cr
+    R[k, 1, 2] = sy * sp * cr - cy * sr
+    R[k, 2, 0] = -sp
+    R[k, 2, 1] = cp * sr
+    R[k, 2, 2] = cp * cr
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _frame_transfer(A, ka, kb, f0, f1, f2, out):
     """out = A_B^T A_A f: the vector f given in body A's frame, resolved in body B's frame."""
     for c in range(3):
@@ -156,7 +156,7 @@ def _dofs(q, qd, k):
             qd[i], qd[i + 1], qd[i + 2], 0.0, qd[i + 3])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _rigid_roll(ctab, y):
     """Wheelset roll at rigid contact phi_rigid(y) [rad], interpolated as contact_kernel does."""
     n = ctab.phi_rigid.shape[0]
@@ -199,7 +199,7 @@ def wheelset_contact_forces(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, 
 NCI = 14
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip, c_n, out,
                        inc, j):
     """The wheel-rail forces of wheelset body k, per patch [s, p] into inc[j] (inc: (n, 2, 2,
@@ -266,7 +266,7 @@ def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip,
             inc[j, s, p, C_FT] = Ft
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def apply_contact(inc, j, k, F, M, diag, bd0):
     """Add the patch contributions inc[j] (inc: (n, 2, 2, NCI)) of :func:`contact_increments`
     to F[k], M[k] and diag[bd0:]; returns the axle torque of the creep forces [N m]."""
@@ -296,7 +296,7 @@ def apply_contact(inc, j, k, F, M, diag, bd0):
     return torque
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _element_forces(el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI, fresh, need):
     """Contribution of each suspension element e whose bodies' equations are needed and one of
     which is ``fresh``: force [N] and moment [N m] on body A (0:3, 3:6) and those subtracted
@@ -411,17 +411,18 @@ def residual_kernel(
                   np.empty((NB, 3, 3)),
                   np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
                   np.empty((NB, 2)), np.empty((el_i.shape[0], NEI)),
-                  np.empty((4, 2, 2, NCI)))
+                  np.empty((4, 2, 2, NCI)), np.empty(NQ), np.empty((NB, 3)), np.empty((NB, 3)),
+                  np.empty(4), np.empty(3), np.empty((2, 2, NF)))
 
 
 NEI = 14  # fields of a suspension element's contribution (forces, moments on A and B, spring)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def residual_core(
     q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
     body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, R, diag,
-    fresh, need, Arel, Ab, Rg, W, Fg, EI, CI,
+    fresh, need, Arel, Ab, Rg, W, Fg, EI, CI, qd, F, M, axle, fB, out,
 ):
     """:func:`residual_kernel` from parts: the kinematics and gravity of each body (Arel, Ab,
     Rg, W, Fg), each suspension element's forces (EI) and each wheelset's contact (CI) are
@@ -430,20 +431,29 @@ def residual_core(
     bodies reuse the parts of an earlier call with their same unknowns equals, to the bit,
     the residual computed afresh (the finite-difference Jacobian relies on this). Only the
     equations of bodies with ``need`` True are formed (the others are left incomplete); a
-    body with ``fresh`` True needs its own and its neighbours' equations."""
-    qd = 2.0 * inv_h * (q - q_n) - qd_n
+    body with ``fresh`` True needs its own and its neighbours' equations.
+
+    qd (NQ), F, M (NB, 3), axle (4), fB (3), out (2, 2, NF) are work arrays, passed in: an
+    array created here, a temporary of an array expression or a view is released before the
+    end, and any such release keeps numba from dropping the atomic reference-count updates of
+    all the array arguments at each call."""
+    for i in range(NQ):
+        qd[i] = 2.0 * inv_h * (q[i] - q_n[i]) - qd_n[i]
     for j in range(4):
         qd[15 + 5 * j + 4] = 0.0
-    F = np.zeros((NB, 3))
-    M = np.zeros((NB, 3))
-    axle = np.zeros(4)
-    diag[:] = 0.0
-    fB = np.empty(3)
+    for k in range(NB):
+        for a in range(3):
+            F[k, a] = 0.0
+            M[k, a] = 0.0
+    for j in range(4):
+        axle[j] = 0.0
+    for i in range(diag.shape[0]):
+        diag[i] = 0.0
     for k in range(NB):
         if fresh[k]:
             y, z, ro, pi, ya, yd, zd, rod, pid, yad = _dofs(q, qd, k)
             W[k, 0], W[k, 1], W[k, 2], W[k, 3], W[k, 4] = yd, zd, rod, pid, yad
-            _rot_into(ro, pi, ya, Arel[k])
+            _rot_into(ro, pi, ya, Arel, k)
             hz = body[k, 4] + z
             for a in range(3):
                 Rg[k, a] = O[k, a] + A[k, a, 1] * y + A[k, a, 2] * hz
@@ -493,7 +503,6 @@ def residual_core(
             M[kb, 1] -= fB[1]
             M[kb, 2] -= fB[2]
     # wheelsets: gyroscopic terms and contact
-    out = np.empty((2, 2, NF))
     Vr = max(V, V_MIN)
     for j in range(4):
         k = 3 + j
@@ -582,16 +591,19 @@ def jacobian_kernel(
     n_col = _fd_colouring(el_i, arb, touch, colour)
     # the parts of every body at q, once; each stepped residual recomputes only the parts
     # that depend on the stepped bodies (residual_core), the others are the same bits
+    # (separate arrays, not tuples: an element taken from a tuple is a new reference)
     ne = el_i.shape[0]
-    base = (np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
-            np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)))
-    work = (np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
-            np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)))
+    b0, b1, b2, b3 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5))
+    b4, b5, b6 = np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI))
+    w0, w1, w2, w3 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5))
+    w4, w5, w6 = np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI))
+    x0, x1, x2, x3 = np.empty(NQ), np.empty((NB, 3)), np.empty((NB, 3)), np.empty(4)
+    x4, x5 = np.empty(3), np.empty((2, 2, NF))
     fresh = np.ones(NB, dtype=np.bool_)
     need = np.ones(NB, dtype=np.bool_)
     residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
-                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag, fresh, need, base[0],
-                  base[1], base[2], base[3], base[4], base[5], base[6])
+                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag, fresh, need, b0, b1,
+                  b2, b3, b4, b5, b6, x0, x1, x2, x3, x4, x5)
     qq = q.copy()
     for grp in range(n_col):
         # the group's parts are recomputed in every call below; the others stay those at q
@@ -602,24 +614,31 @@ def jacobian_kernel(
             for b in range(NB):
                 if fresh[b] and touch[k, b]:
                     need[k] = True
-        work[0][...] = base[0]
-        work[1][...] = base[1]
-        work[2][...] = base[2]
-        work[3][...] = base[3]
-        work[4][...] = base[4]
-        work[5][...] = base[5]
-        work[6][...] = base[6]
+        w0[...] = b0
+        w1[...] = b1
+        w2[...] = b2
+        w3[...] = b3
+        w4[...] = b4
+        w5[...] = b5
+        w6[...] = b6
         for i in range(5):
             for sgn in range(2):
                 for b in range(NB):
                     if colour[b] == grp:
                         c = 5 * b + i
                         qq[c] = q[c] + h[c] if sgn == 0 else q[c] - h[c]
-                Rs = Rp if sgn == 0 else Rm
-                residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
-                              arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rs, diag,
-                              fresh, need, work[0], work[1], work[2], work[3], work[4], work[5],
-                              work[6])
+                # (two calls, not one with Rs = Rp or Rm: an array variable assigned in the
+                # loop costs atomic reference-count updates at every pass)
+                if sgn == 0:
+                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
+                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
+                                  Rp, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
+                                  x2, x3, x4, x5)
+                else:
+                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
+                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
+                                  Rm, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
+                                  x2, x3, x4, x5)
             for b in range(NB):
                 if colour[b] == grp:
                     c = 5 * b + i
