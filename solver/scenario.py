@@ -21,7 +21,7 @@ air.kappa              override of the polytropic index (1.0 .. 1.4)            
 solver.h_v_max         vehicle step on constant-curvature sections                 s
 solver.h_v_min         smallest vehicle step (halving stops here)                  s
 solver.h_v_transition  vehicle step on transitions and near element boundaries     s
-solver.h_a             air integration step (RK4), at most 4 ms (stability)        s
+solver.h_a             RK4 step of the air (air_method rk4), at most 4 ms          s
 solver.step_tol        vehicle step error control: estimated local error of any wheelset's
                        lateral displacement in one step; a step above it is taken again at
                        half the size, the size doubles back where the error allows (0: off) m

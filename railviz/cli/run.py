@@ -43,8 +43,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("scenario", type=Path,
                    help="scenario file (TOML), e.g. sample_tracks/single_curve_r160.toml")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scenario key, e.g. --set solver.h_a=5e-4 "
-                   "--set 'lv.offset_deg=[1,-1,-1,1]'")
+                   help="override a scenario key, e.g. --set solver.air_method=rk4 "
+                   "--set solver.h_a=5e-4 --set 'lv.offset_deg=[1,-1,-1,1]'")
     p.add_argument("--out", type=Path, default=None,
                    help="output folder (default: exports/<scenario>-<timestamp>)")
     p.add_argument("--method", choices=("quasi-static", "dynamic"), default="quasi-static",
