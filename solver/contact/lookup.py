@@ -291,13 +291,14 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
             dyc = (P[i + 1, side, p, 3] - P[i, side, p, 3]) / arrays.dy
             dg = (P[i + 1, side, p, 0] - P[i, side, p, 0]) / arrays.dy
             d = dv * cg + sg * r * (roll - pr)
-            # out[side, p, k] written directly: a view of the row is a new array whose
-            # reference count numba updates atomically
+            # out[side, p, k] by index, not through a view (compiled without reference
+            # counting, see solver.vehicle.quasistatic)
             out[side, p, 3] = gam
             out[side, p, 4] = r
             out[side, p, 5] = yc
             for k in range(4):
-                out[side, p, 8 + k] = (1.0 - w) * P[i, side, p, 7 + k] + w * P[i + 1, side, p, 7 + k]
+                out[side, p, 8 + k] = ((1.0 - w) * P[i, side, p, 7 + k]
+                                       + w * P[i + 1, side, p, 7 + k])
             if d > 0.0:
                 sd = math.sqrt(d)
                 N = KH * d * sd
@@ -315,8 +316,8 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
                 dr = (P[i + 1, side, p, 2] - P[i, side, p, 2]) / arrays.dy
                 dlat = sgn * ((math.cos(gam) * dgam * r + math.sin(gam) * dr) * (roll - pr)
                               - math.sin(gam) * r * dpr)
-                out[side, p, 13] = dKH * d * sd + 1.5 * KH * sd * (ddv * cg - dv * math.sin(gam) * dgam
-                                                       + dlat)
+                out[side, p, 13] = dKH * d * sd + 1.5 * KH * sd * (
+                    ddv * cg - dv * math.sin(gam) * dgam + dlat)
             else:
                 out[side, p, 0] = 0.0
                 out[side, p, 1] = 0.0

@@ -65,7 +65,7 @@ from .orifice import (
 from .power_table import table_power_c, table_row
 from .proportional_valve import spool_areas
 
-__all__ = ["link_flow", "network_rhs", "node_states", "rk4_advance"]
+__all__ = ["link_flow", "network_rhs", "network_rhs_into", "node_states", "rhs_work", "rk4_advance"]
 
 #: link kind codes (column 0 of link_i)
 POWER_LAW, ISO6358, NOZZLE, LEVELLING_VALVE, DPV, MASS_SOURCE, COMPRESSOR, PROP_VALVE = range(8)
@@ -76,16 +76,20 @@ D0 = 10  # first column of the derived per-link constants (band slope, nozzle co
 # compiled kernels
 # --------------------------------------------------------------------------------------------
 # Why one kernel: numba increfs the array arguments of a compiled function at its entry and
-# decrefs them on every exit unless it can prove that unnecessary, which it only does for leaf
-# functions (no calls). These are atomic updates (~40 % of the old run time was spent in two
-# instructions of NRT_incref/NRT_decref); a link law that took the network arrays cost
+# decrefs them on every exit unless it can prove that unnecessary, which it does only where
+# nothing in the function releases an array. These are atomic updates (~40 % of the old run
+# time was spent in two instructions of NRT_incref/NRT_decref); a link law that took the network arrays cost
 # 100-200 ns per call (8 arrays in, up to 16 updates), far more than the law, and inlining at
 # the IR level (inline="always") re-creates the updates at every inlined call. Hence
 # :func:`_kernel` holds all code that reads the network arrays -- node states, link dispatch,
 # mass balance and the RK4 stages -- and calls only flow laws with scalar arguments and leaf
 # look-ups (shape_value_row, table_row); its own updates happen once per macro step, those
 # of :func:`_input_block` once per block of steps. The public functions below are thin
-# wrappers around it. error_model="numpy" (here and in the laws) drops the ZeroDivisionError
+# wrappers around it. :func:`_kernel` and :func:`_input_block` create no arrays and are
+# compiled without reference counting (_nrt=False; its callers pass the work arrays, rows are
+# addressed by offset, the compressor's table is read without np.interp);
+# :func:`network_rhs_into` gives the Rosenbrock integrator the right-hand side with work
+# arrays it allocates once. error_model="numpy" (here and in the laws) drops the ZeroDivisionError
 # branches of every division, which also defeat the pruning (a division by zero now gives
 # inf/nan; nothing relied on the exception). Per-link constants (band slopes, nozzle
 # constants) are precomputed by the builder into link_f[:, D0:]; all of it evaluates the same
@@ -111,8 +115,8 @@ KB = 32  # RK4 steps per block of precomputed input-dependent values
 @njit(cache=True, error_model="numpy")
 def _compressor_flow(P_to, tab_x, tab_y, t, n):
     """np.interp(P_to, tab_x[t, :n], tab_y[t, :n]) written out with numpy's steps and edge
-    cases (the same bits), without the arrays np.interp creates: the kernel that calls it
-    runs without reference counting."""
+    cases (the same bits), without the arrays np.interp creates (the kernel that calls it is
+    compiled without reference counting)."""
     if n == 1 or P_to < tab_x[t, 0]:
         return tab_y[t, 0]
     if math.isnan(P_to):
@@ -147,9 +151,8 @@ def _input_block(VB, LB, r0, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y
     k0 + kb - 1: row r0 + m of ``VB`` (volumes [m^3]) and ``LB`` (per link: q_ref [kg/s] or
     spool areas [m^2], open path) at t_n + (k0 + m/2) h (the stage times (k + c) h, c = 0,
     1/2, 1; computed as (k + c)/n_sub like the stages themselves); kb = 0: one row, at u_np1.
-    One loop per volume or link over the times, called once per block of steps. (The row
-    offset r0 is passed rather than a view VB[r0:]: a view is released before the caller
-    ends, which keeps numba from dropping the caller's reference-count updates.)"""
+    One loop per volume or link over the times, called once per block of steps (a row offset
+    r0 rather than a view VB[r0:]: compiled without reference counting, see above)."""
     nm = 2 * kb + 1 if kb > 0 else 1
     for i in range(vol_i.shape[0]):
         for m in range(nm):
@@ -184,8 +187,8 @@ def _input_block(VB, LB, r0, k0, kb, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y
             elif kind == MASS_SOURCE:
                 LB[r0 + m, 3 * l] = link_f[l, 0] * uj
             elif kind == PROP_VALVE:
-                LB[r0 + m, 3 * l], LB[r0 + m, 3 * l + 1] = spool_areas(uj, link_f[l, 1], link_f[l, 2],
-                                                             link_f[l, 3])
+                LB[r0 + m, 3 * l], LB[r0 + m, 3 * l + 1] = spool_areas(
+                    uj, link_f[l, 1], link_f[l, 2], link_f[l, 3])
             LB[r0 + m, 3 * l + 2] = 1.0 if uj > 0.0 else 0.0  # three-port: the open path
 
 
@@ -432,6 +435,27 @@ def network_rhs(y, u, net, dy, q, P, T):
     open when their input is > 0 and their exhaust path a -> c otherwise.
     """
     _run_kernel(y, 0.0, 0, u, u, net, dy, q, P, T, MODE_ADVANCE)  # n_sub = 0: y unchanged
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def network_rhs_into(y, u, net, dy, q, P, T, work):
+    """:func:`network_rhs` with the kernel's work arrays given: ``work`` =
+    :func:`rhs_work` (the same bits, without the allocations)."""
+    K, yt, rho, xs, VB, LB = work
+    (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas, pw_r,
+     pw_c) = net
+    _kernel(y, 0.0, 0, u, u, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y,
+            tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T, rho, xs, VB, LB, MODE_ADVANCE)
+
+
+@njit(cache=True, error_model="numpy")
+def rhs_work(n_y, net):
+    """Work arrays of :func:`network_rhs_into` for a state of n_y entries (those
+    :func:`_run_kernel` allocates for a right-hand side: no RK4 steps, one input row)."""
+    nv, nl = net[0].shape[0], net[5].shape[0]
+    nn = nv + net[4].shape[0]
+    return (np.empty((5, n_y)), np.empty(n_y), np.empty(nn), np.empty((2, nv)),
+            np.empty((2, nv)), np.empty((2, 3 * nl)))
 
 
 @njit(cache=True, error_model="numpy")

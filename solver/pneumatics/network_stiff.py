@@ -79,7 +79,7 @@ import numpy as np
 from numba import njit
 
 from ..numerics.linalg import lu_factor, lu_solve
-from .network_kernel import LEVELLING_VALVE, MODE_ADVANCE, _kernel, rk4_advance
+from .network_kernel import LEVELLING_VALVE, network_rhs_into, rhs_work, rk4_advance
 
 __all__ = ["RTOL", "ATOL", "stiff_advance", "stiff_advance_stats"]
 
@@ -267,8 +267,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
     rejected steps, RHS evaluations, Jacobians, RK4 fallbacks, sub-intervals (LV splits + 1).
 
     Returns (y_new, q_end [kg/s], accepted steps, h_last [s])."""
-    (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas, pw_r,
-     pw_c) = net
+    vol_i, bnd_f, link_i, link_f, tab_x, tab_n = net[0], net[4], net[5], net[6], net[7], net[9]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
     n_y = y.shape[0]
@@ -295,15 +294,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
     qp = np.empty(nl)
     P = np.empty(nn)
     T = np.empty(nn)
-    # the work arrays of the kernel's right-hand side (as network_rhs allocates them per call;
-    # the kernel is called directly: each call through network_rhs costs two more rounds of
-    # atomic reference-count updates on the network arrays and six allocations)
-    w_K = np.empty((5, n_y))
-    w_yt = np.empty(n_y)
-    w_rho = np.empty(nn)
-    w_xs = np.empty((2, nv))
-    w_VB = np.empty((2, nv))
-    w_LB = np.empty((2, 3 * nl))
+    work = rhs_work(n_y, net)  # network_rhs would allocate these at every call
     us = np.empty(nu)
     ut = np.empty(nu)
     G = np.empty((nv, nv))
@@ -341,9 +332,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
             if fresh:
                 # RHS, Jacobian (link space, one RHS per colour) and time derivative at (t, yc)
                 _inputs_at(t / H, s_a, s_b, u_n, u_np1, us)
-                _kernel(yc, 0.0, 0, us, us, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f,
-                        tab_x, tab_y, tab_n, R_gas, pw_r, pw_c, w_K, F0, w_yt, q0, P, T, w_rho,
-                        w_xs, w_VB, w_LB, MODE_ADVANCE)  # network_rhs
+                network_rhs_into(yc, us, net, F0, q0, P, T, work)
                 for j in range(nv):
                     dm[j] = sqrt_eps * max(abs(yc[j]), 1e-6)
                 for c in range(n_col):
@@ -351,9 +340,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                     for j in range(nv):
                         if colour[j] == c:
                             yp[j] += dm[j]
-                    _kernel(yp, 0.0, 0, us, us, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f,
-                            tab_x, tab_y, tab_n, R_gas, pw_r, pw_c, w_K, F, w_yt, qp, P, T, w_rho,
-                            w_xs, w_VB, w_LB, MODE_ADVANCE)  # network_rhs
+                    network_rhs_into(yp, us, net, F, qp, P, T, work)
                     for l in range(nl):
                         for p in range(1, 4):
                             j = link_i[l, p]
@@ -367,9 +354,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                         Jm[i, j] = col[i]
                 dt = min(sqrt_eps * (s_b - s_a) * H, 0.5 * (t_b - t))
                 _inputs_at((t + dt) / H, s_a, s_b, u_n, u_np1, ut)
-                _kernel(yc, 0.0, 0, ut, ut, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f,
-                        tab_x, tab_y, tab_n, R_gas, pw_r, pw_c, w_K, F, w_yt, qp, P, T, w_rho,
-                        w_xs, w_VB, w_LB, MODE_ADVANCE)  # network_rhs
+                network_rhs_into(yc, ut, net, F, qp, P, T, work)
                 # the time step actually seen by the (held) inputs
                 dt_eff = (_held((t + dt) / H, s_a, s_b) - _held(t / H, s_a, s_b)) * H
                 for l in range(nl):
@@ -409,9 +394,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                                 acc += _A[st, k] * K[k, i]
                             ys[i] = acc
                         _inputs_at((t + _ALPHA[st] * h_try) / H, s_a, s_b, u_n, u_np1, us)
-                        _kernel(ys, 0.0, 0, us, us, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f,
-                                tab_x, tab_y, tab_n, R_gas, pw_r, pw_c, w_K, F, w_yt, qp, P, T, w_rho,
-                                w_xs, w_VB, w_LB, MODE_ADVANCE)  # network_rhs
+                        network_rhs_into(ys, us, net, F, qp, P, T, work)
                         stats[2] += 1
                     for i in range(n_y):
                         acc = F[i] + h_try * _GAMMAS[st] * ft[i]
@@ -464,9 +447,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
     stats[0] += n_acc
     stats[1] += n_rej
     q_end = np.empty(nl)
-    _kernel(yc, 0.0, 0, u_np1, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f,
-            tab_x, tab_y, tab_n, R_gas, pw_r, pw_c, w_K, F, w_yt, q_end, P, T, w_rho,
-            w_xs, w_VB, w_LB, MODE_ADVANCE)  # network_rhs
+    network_rhs_into(yc, u_np1, net, F, q_end, P, T, work)
     stats[2] += 1
     return yc, q_end, n_acc, h
 

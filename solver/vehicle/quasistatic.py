@@ -63,6 +63,15 @@ differences), and inv_h = 0, qd_n = 0 for a steady state. The Jacobian is the ce
 difference of the compiled residual, bodies that share no equations stepped together (20 x 2
 residual calls, each recomputing only the parts that depend on the stepped bodies); the
 compiled modified Newton used when marching is in :mod:`solver.vehicle.modified_newton`.
+
+Compiled without reference counting: numba updates the reference count of every array
+argument of a compiled function atomically at each call (on the 20 km route 20-25 % of the
+run time went to these updates) and drops them only where nothing in the function releases an
+array (a temporary of an array expression, a view, an array created there, an array variable
+reassigned in a loop). The kernels that create no arrays -- residual_core and its parts here,
+contact_kernel, the kinematics' pose, lu_factor/lu_solve -- are therefore compiled with
+``_nrt=False``: their callers pass work arrays, and rows are addressed by index (``A[k, i, j]``
+with ``k`` passed) rather than through views.
 """
 
 from __future__ import annotations
@@ -120,7 +129,7 @@ F_ACTIVE, F_DELTA, F_N, F_GAMMA, F_R, F_YC, F_A, F_B, F_C11, F_C22, F_C23, F_C33
 
 @njit(cache=True, _nrt=False)
 def _rot_into(roll, pitch, yaw, R, k):
-    """R[k] = Rz(yaw) Ry(pitch) Rx(roll) (the array and its row, not a view of the row)."""
+    """R[k] = Rz(yaw) Ry(pitch) Rx(roll)."""
     cr, sr = math.cos(roll), math.sin(roll)
     cp, sp = math.cos(pitch), math.sin(pitch)
     cy, sy = math.cos(yaw), math.sin(yaw)
@@ -204,9 +213,7 @@ def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip,
                        inc, j):
     """The wheel-rail forces of wheelset body k, per patch [s, p] into inc[j] (inc: (n, 2, 2,
     NCI)): the increments :func:`apply_contact` adds to F[k] [N], M[k] [N m], the axle torque
-    and diag (the physics of :func:`wheelset_contact_forces`). The array and its row are
-    passed rather than a view of the row: a view is a new array whose reference count numba
-    updates atomically (see :func:`_element_forces`)."""
+    and diag (the physics of :func:`wheelset_contact_forces`)."""
     i = 5 * k
     y, z, ro, ya, dw = q[i], q[i + 1], q[i + 2], q[i + 3], q[i + 4]
     yd, zd, rod, yad = qd[i], qd[i + 1], qd[i + 2], qd[i + 3]
@@ -301,10 +308,8 @@ def _element_forces(el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI, fresh, n
     """Contribution of each suspension element e whose bodies' equations are needed and one of
     which is ``fresh``: force [N] and moment [N m] on body A (0:3, 3:6) and those subtracted
     from body B (6:9, 9:12), each in its trajectory frame about its CoG; air-spring deflection
-    [m] and force [N] (12, 13) where it has one; in row e of EI (n_elements, NEI). One call
-    for all elements, without calls inside: numba updates the reference counts of a
-    function's array arguments at every call (atomic operations that cost more than an
-    element's arithmetic) and removes them only in such leaf functions."""
+    [m] and force [N] (12, 13) where it has one; in row e of EI (n_elements, NEI); fB (3) is
+    work space."""
     for e in range(el_i.shape[0]):
         kind, ka, kb, sidx = el_i[e, 0], el_i[e, 1], el_i[e, 2], el_i[e, 3]
         if not ((need[ka] or need[kb]) and (fresh[ka] or fresh[kb])):
@@ -368,12 +373,7 @@ def _element_forces(el_i, el_f, A, Arel, Ab, Rg, W, F_AS, k_AS, fB, EI, fresh, n
         EI[e, 4] = aA2 * fA0 - aA0 * fA2
         EI[e, 5] = aA0 * fA1 - aA1 * fA0
         # -f on B at P_A, as a vector: f_B = -A_B^T A_A f_A; arm from B's CoG in B's frame
-        # (_frame_transfer written out: no calls here, see residual_core)
-        for c in range(3):
-            gc = 0.0
-            for a in range(3):
-                gc += A[kb, a, c] * (A[ka, a, 0] * fA0 + A[ka, a, 1] * fA1 + A[ka, a, 2] * fA2)
-            fB[c] = gc
+        _frame_transfer(A, ka, kb, fA0, fA1, fA2, fB)
         e0, e1, e2 = PA0 - Rg[kb, 0], PA1 - Rg[kb, 1], PA2 - Rg[kb, 2]
         r0_ = A[kb, 0, 0] * e0 + A[kb, 1, 0] * e1 + A[kb, 2, 0] * e2
         r1_ = A[kb, 0, 1] * e0 + A[kb, 1, 1] * e1 + A[kb, 2, 1] * e2
@@ -433,10 +433,8 @@ def residual_core(
     equations of bodies with ``need`` True are formed (the others are left incomplete); a
     body with ``fresh`` True needs its own and its neighbours' equations.
 
-    qd (NQ), F, M (NB, 3), axle (4), fB (3), out (2, 2, NF) are work arrays, passed in: an
-    array created here, a temporary of an array expression or a view is released before the
-    end, and any such release keeps numba from dropping the atomic reference-count updates of
-    all the array arguments at each call."""
+    qd (NQ), F, M (NB, 3), axle (4), fB (3), out (2, 2, NF) are work arrays (compiled without
+    reference counting, see the module docstring)."""
     for i in range(NQ):
         qd[i] = 2.0 * inv_h * (q[i] - q_n[i]) - qd_n[i]
     for j in range(4):
@@ -591,7 +589,7 @@ def jacobian_kernel(
     n_col = _fd_colouring(el_i, arb, touch, colour)
     # the parts of every body at q, once; each stepped residual recomputes only the parts
     # that depend on the stepped bodies (residual_core), the others are the same bits
-    # (separate arrays, not tuples: an element taken from a tuple is a new reference)
+    # separate arrays, not tuples: an element taken from a tuple is a new reference
     ne = el_i.shape[0]
     b0, b1, b2, b3 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5))
     b4, b5, b6 = np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI))
@@ -627,8 +625,8 @@ def jacobian_kernel(
                     if colour[b] == grp:
                         c = 5 * b + i
                         qq[c] = q[c] + h[c] if sgn == 0 else q[c] - h[c]
-                # (two calls, not one with Rs = Rp or Rm: an array variable assigned in the
-                # loop costs atomic reference-count updates at every pass)
+                # two calls, not one with Rs = Rp or Rm: an array variable assigned in the
+                # loop costs reference-count updates at every pass
                 if sgn == 0:
                     residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
                                   el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
