@@ -207,6 +207,7 @@ class _Run:
         self.sent = 0
         self.t0 = time.perf_counter()
         self.steps = self.newton_its = self.halvings = self.redos = 0
+        self.jacobians = 0  # vehicle Jacobians evaluated (finite differences)
         self.level = 0  # the step control's halvings of the zone step (exchange.step_control)
         self.rejections = 0  # steps the step control took again at half size
         self.max_defect = 0.0  # largest coupling defect left in an accepted step [kg/s]
@@ -290,6 +291,7 @@ class _Run:
 
     def solution(self, track: Track | None, status: str) -> Solution:
         meta = {"status": status, "steps": self.steps, "newton_iterations": self.newton_its,
+                "jacobians": self.jacobians,
                 "halvings": self.halvings, "step_rejections": self.rejections,
                 "solve_time_s": time.perf_counter() - self.t0,
                 "vehicle": self.sc.vehicle, "scenario": self.sc.name,
@@ -551,6 +553,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         q_it, diag, res = stepper.step(fr, h_v, where=where, F_AS=F_eff, k_AS=k_eff,
                                        full=full[0], alpha=alpha, slope=run.bdf2, start=start)
         run.newton_its += res.iterations
+        run.jacobians += res.jacobians
         last.append(q_it)
         return q_it, diag
 
@@ -590,12 +593,13 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         elif out is None and stepper._J is not None:
             # no compiled path: the Python twin of its attempt, undone if it fails
             keep = (stepper._J.copy(), stepper._LU.copy(), stepper._piv.copy(),
-                    stepper._state.copy(), run.newton_its, run.redos, run.max_defect, run.h_air)
+                    stepper._state.copy(), run.newton_its, run.redos, run.max_defect, run.h_air,
+                    run.jacobians)
             try:
                 out = exchange(True)
             except ConvergenceError:
                 stepper._J[:], stepper._LU[:], stepper._piv[:], stepper._state[:] = keep[:4]
-                run.newton_its, run.redos, run.max_defect, run.h_air = keep[4:]
+                run.newton_its, run.redos, run.max_defect, run.h_air, run.jacobians = keep[4:]
                 stepper.q, stepper.qd = saved
                 quick_failed = True
     halved = out is None and quick_failed and halves_first and can_halve

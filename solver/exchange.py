@@ -4,7 +4,7 @@ modified Newton and the exchange's redos, in a single call (the fast path of
 
 The kernel computes exactly what the Python path does (same operations in the same order, so
 the results are bit-identical) as long as every vehicle solve converges in the modified Newton
-(:func:`solver.vehicle.modified_newton.newton_kernel`, with its retry from the predictor on a fresh
+(:func:`solver.vehicle.modified_newton.newton_core`, with its retry from the predictor on a fresh
 Jacobian). Anything else (the full Newton with Levenberg-Marquardt fallback, the closed-spring
 retry of the controlled exchange, step halving, error messages) stays in Python: the kernel
 reports ``FALLBACK`` and the caller restores the Jacobian it was given and runs the Python
@@ -41,7 +41,7 @@ from .pneumatics.network_kernel import rk4_advance
 from .pneumatics.network_stiff import stiff_advance
 from .track_kernel import body_frames, speed_at, step_zone
 from .vehicle.kinematics import body_poses, suspension_kinematics
-from .vehicle.modified_newton import newton_kernel
+from .vehicle.modified_newton import newton_core, newton_work
 from .vehicle.quasistatic import NDIAG, NQ, residual_kernel
 
 if TYPE_CHECKING:
@@ -83,7 +83,7 @@ def rate_weight(alpha, bdf2, h, h_1):
 @njit(cache=True)
 def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
                   ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f, tol_x,
-                  max_step, natural, q_new, qd, info5, start):
+                  max_step, natural, q_new, qd, info5, start, vw):
     """:meth:`QuasiStaticStepper.step` without its full-Newton fallback and its diagnostics:
     q_new, qd of the solved step; returns False where the Python stepper would call the full
     Newton. Newton starts from the predictor q0 + h_v qd0, or from ``start`` if it is not
@@ -94,16 +94,16 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
     q_new[:] = q_pred
     info5[:] = 0.0
     stale = state[0] == 1
-    newton_kernel(q_new, q0, qdn, ih, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k, ctab,
-                  r0, creep_law, mu, G, 0.0, 0.0, fd_step, J, LU, piv, state, tol_f, tol_x,
-                  max_step, 40, 0.25, natural, info5)
+    newton_core(q_new, q0, qdn, ih, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k, ctab,
+                r0, creep_law, mu, G, 0.0, 0.0, fd_step, J, LU, piv, state, tol_f, tol_x,
+                max_step, 40, 0.25, natural, info5, vw[0], vw[1], vw[2])
     if info5[0] != 1.0 and stale and natural:
         nj = info5[2]
         state[0] = 0
         q_new[:] = q_pred
-        newton_kernel(q_new, q0, qdn, ih, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k,
-                      ctab, r0, creep_law, mu, G, 0.0, 0.0, fd_step, J, LU, piv, state, tol_f,
-                      tol_x, max_step, 40, 0.25, True, info5)
+        newton_core(q_new, q0, qdn, ih, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k,
+                    ctab, r0, creep_law, mu, G, 0.0, 0.0, fd_step, J, LU, piv, state, tol_f,
+                    tol_x, max_step, 40, 0.25, True, info5, vw[0], vw[1], vw[2])
         info5[2] += nj
     if info5[0] != 1.0:
         return False
@@ -130,16 +130,17 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
                     net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa_sp,
                     V_add, sg, lg, theta_0, dz_file, dz_new, vent_j, theta_vent,
                     controlled, coupling_iterations, exchange_tol, redo_max,
-                    q_out, qd_out, diag_out, y_out, u_out, info):
+                    q_out, qd_out, diag_out, y_out, u_out, info, vw):
     """One macro step of :func:`solver.cosim._exchange` (the stepper's solve closure of
     :func:`solver.cosim._advance` included) on the modified-Newton path.
 
     Writes q_out, qd_out (the stepper's new state: the rate, or with ``slope`` the slope
     (q - q_0)/h_v that BDF2 steps take as their qd_0), diag_out, y_out (air state at t_{n+1}),
     u_out (inputs of the solved q) and info = [status, Newton iterations, redos, last coupling
-    defect [kg/s], last step of the adaptive air integrator in the first pass [s]] (stiff:
-    that integrator, RK4 otherwise); status FALLBACK leaves the outputs undefined and J, LU, piv, state
-    changed (the caller restores them)."""
+    defect [kg/s], last step of the adaptive air integrator in the first pass [s] (stiff:
+    that integrator, RK4 otherwise), Jacobians evaluated]; vw: the vehicle Newton's work
+    arrays (:func:`solver.vehicle.modified_newton.newton_work`); status FALLBACK leaves the
+    outputs undefined and J, LU, piv, state changed (the caller restores them)."""
     n_in = u.shape[0]
     F = np.empty(4)
     k = np.empty(4)
@@ -152,16 +153,19 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     info[1] = 0.0
     info[2] = 0.0
     info[3] = 0.0
+    info[5] = 0.0
     its = 0
+    jac = 0
 
     y_star, h_air = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0)
     _linearised_kernel(y_star, u_star, net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y,
                        a_x, a_y, kappa_sp, V_add, F, k)
     if not _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f,
                          arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f,
-                         tol_x, max_step, natural, q_out, qd_out, info5, no_start):
+                         tol_x, max_step, natural, q_out, qd_out, info5, no_start, vw):
         return
     its += int(info5[1])
+    jac += int(info5[2])
     _inputs_kernel(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
                    u_new)
     n = 0
@@ -198,9 +202,10 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
         if not _vehicle_step(q0, qd_start, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i,
                              el_f, arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state,
                              tol_f, tol_x, max_step, natural, q_it, qd_try, info5,
-                             start):
+                             start, vw):
             return
         its += int(info5[1])
+        jac += int(info5[2])
         change = np.max(np.abs(q_it - q_out))
         q_out[:] = q_it
         qd_out[:] = qd_try
@@ -221,6 +226,7 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     info[2] = n
     info[3] = defect
     info[4] = h_air
+    info[5] = jac
 
 
 @njit(cache=True)
@@ -338,7 +344,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     compiled exchange cannot take (FALLBACK; J, LU, piv, state are then as before that step,
     also kept in Jb .. stateb while a step runs). info = [steps done, status, Newton
     iterations, redos, largest coupling defect [kg/s], last step of the adaptive air
-    integrator [s], steps retaken by the step control] (accumulated)."""
+    integrator [s], steps retaken by the step control, Jacobians evaluated] (accumulated)."""
     body = veh[0]
     h_a, stiff, rtol, atol = air_method
     sg, lg, theta_0, dz_file, dz_new = inputs
@@ -353,7 +359,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     y_out, u_out = np.empty(y.shape[0]), np.empty(u.shape[0])
     u_star = np.empty(u.shape[0])
     q_star = np.empty(q.shape[0])
-    ix = np.zeros(5)
+    ix = np.zeros(6)
+    vw = newton_work(veh[1].shape[0])  # once per block: the Newton's work arrays
     dA = np.empty(4)
     th = np.empty(4)
     info[1] = BLOCK_END
@@ -389,7 +396,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         exchange_kernel(y, H, n_sub, stiff, rtol, atol, info[5], u, u_star, q, qd, h_v, alpha,
                         rates[1], O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
                         theta_0, dz_file, dz_new, vent_j, theta_vent, *exchange, q_out, qd_out,
-                        diag, y_out, u_out, ix)
+                        diag, y_out, u_out, ix, vw)
         retake = False
         if ix[0] == CONVERGED:
             retake, st[4] = judge_step(q_out, q, q_prev, h_v, st[2], q_prev2, st[3], alpha,
@@ -406,11 +413,13 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
             info[2] += ix[1]
             info[3] += ix[2]
             info[6] += 1
+            info[7] += ix[5]
             continue
         info[2] += ix[1]
         info[3] += ix[2]
         info[4] = max(info[4], ix[3])
         info[5] = ix[4]
+        info[7] += ix[5]
         q_prev2[:] = q_prev
         st[3] = st[2]
         q_prev[:] = q
@@ -460,7 +469,7 @@ def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y:
     vent_j = j if j >= 0 and t_n >= t_vent - 1e-12 else -1
     q_out, qd_out = np.empty(NQ), np.empty(NQ)
     diag, y_out, u_out = np.empty(NDIAG), np.empty_like(y), np.empty_like(u)
-    info = np.zeros(5)
+    info = np.zeros(6)
     try:
         exchange_kernel(y, H, n_sub, *run.air_method_args, run.h_air, u, u_star, stepper.q,
                         stepper.qd, h_v, alpha, run.bdf2, fr.O, fr.A, fr.kappa, fr.phi_t, float(fr.V),
@@ -468,7 +477,7 @@ def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y:
                         stepper._state, stepper.tol_f, *run.newton_args,
                         stepper.damping == "natural", *run.air_args, *run.input_args, vent_j,
                         run.cp._theta_vent, *run.exchange_args, q_out, qd_out, diag, y_out,
-                        u_out, info)
+                        u_out, info, newton_work(run.model.arrays.el_i.shape[0]))
     except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
         info[0] = FALLBACK
     if info[0] != CONVERGED:
@@ -479,6 +488,7 @@ def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y:
     run.redos += int(info[2])
     run.max_defect = max(run.max_defect, float(info[3]))
     run.h_air = float(info[4])
+    run.jacobians += int(info[5])
     return q_out, diag, y_out, u_out
 
 
@@ -493,7 +503,7 @@ class CompiledMarch:
         self.V_const = math.nan if track._V_const is None else float(track._V_const)
         self.backup = (np.empty((NQ, NQ)), np.empty((NQ, NQ)), np.empty(NQ, np.int64),
                        np.empty(1, np.int64))
-        self.info = np.zeros(7)
+        self.info = np.zeros(8)
         self.ctl = (run.sc.solver.step_tol, run.sc.solver.h_v_min)
 
     def run_steps(self, n_max: int, q, q_prev, h_prev, past2, y, u, t: float, s_c: float):
@@ -534,6 +544,7 @@ class CompiledMarch:
         run.max_defect = max(run.max_defect, float(info[4]))
         run.h_air = float(info[5])
         run.rejections += int(info[6])
+        run.jacobians += int(info[7])
         run.level = int(st[4])
         if n == 0:
             return int(info[1]), q, q_prev, h_prev, past2, y, u, t, s_c

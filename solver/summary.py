@@ -240,8 +240,8 @@ def summary_document(sol: Solution, sc: Any = None, *, timings: dict[str, float]
                   "and whether it is exceeded",
         "warnings": "inputs outside usual practice, e.g. a cant deficiency above the usual limit",
     }
-    stats = {k: sol.meta[k] for k in ("steps", "newton_iterations", "halvings", "solve_time_s")
-             if k in sol.meta}
+    stats = {k: sol.meta[k] for k in ("steps", "newton_iterations", "jacobians", "halvings",
+                                      "solve_time_s") if k in sol.meta}
     doc["timings"] = {**stats, **(timings or {})}
     if versions:
         doc["versions"] = versions

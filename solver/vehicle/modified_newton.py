@@ -23,9 +23,10 @@ import numpy as np
 from numba import njit
 
 from ..numerics.linalg import lu_factor, lu_solve
-from .quasistatic import NB, NCI, NDIAG, NEI, NF, jacobian_kernel, residual_core
+from .fd_jacobian import _copy2, jacobian_core, jacobian_work
+from .quasistatic import NB, NDIAG, NQ, residual_core, residual_work
 
-__all__ = ["newton_kernel"]
+__all__ = ["newton_core", "newton_kernel", "newton_work"]
 
 
 @njit(cache=True)
@@ -38,10 +39,33 @@ def _scaled_norm(v, scale):
 
 
 @njit(cache=True)
+def newton_work(ne):
+    """Work arrays of :func:`newton_core` for a vehicle of ne suspension elements: its own
+    (R, trial R, correction, simplified correction, trial state, diagnostics, the all-bodies
+    mask), :func:`residual_work`'s and :func:`jacobian_work`'s."""
+    n = NQ
+    return ((np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(NDIAG),
+             np.ones(NB, dtype=np.bool_)), residual_work(ne), jacobian_work(ne))
+
+
+@njit(cache=True)
 def newton_kernel(
     q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
     body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
     h, J, LU, piv, state, tol_f, tol_x, max_step, max_iter, refresh, natural, info,
+):
+    """:func:`newton_core` with its own work arrays (:func:`newton_work`)."""
+    nw, rw, jw = newton_work(el_i.shape[0])
+    newton_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
+                ctab, r0, creep_law, mu, G, slip, c_n, h, J, LU, piv, state, tol_f, tol_x,
+                max_step, max_iter, refresh, natural, info, nw, rw, jw)
+
+
+@njit(cache=True, _nrt=False)
+def newton_core(
+    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
+    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
+    h, J, LU, piv, state, tol_f, tol_x, max_step, max_iter, refresh, natural, info, nw, rw, jw,
 ):
     """Modified Newton on the residual, in place on q (compiled fast path of the stepper).
 
@@ -55,32 +79,21 @@ def newton_kernel(
     equations, so the stiff normal contact (~1e9 N/m) does not dominate it. The Jacobian is
     refreshed after a damped step or when the contraction (|R| ratio, or correction ratio)
     exceeds ``refresh``. info: [converged, iterations, jacobians, max |R|, worst equation].
+    nw, rw, jw: the work arrays of :func:`newton_work` (compiled without reference counting,
+    see :mod:`solver.vehicle.quasistatic`).
     """
     n = q.size
-    Rv = np.empty(n)
-    Rn = np.empty(n)
-    dx = np.empty(n)
-    db = np.empty(n)
-    qn_ = np.empty(n)
-    diag = np.empty(NDIAG)
-    # residual_kernel's work arrays, once per call (residual_core is called directly: a call
-    # through residual_kernel costs its allocations and another round of atomic
-    # reference-count updates on every array argument)
-    every = np.ones(NB, dtype=np.bool_)
-    w0, w1 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3))
-    w2, w3, w4 = np.empty((NB, 3)), np.empty((NB, 5)), np.empty((NB, 2))
-    w5, w6 = np.empty((el_i.shape[0], NEI)), np.empty((4, 2, 2, NCI))
-    x0, x1, x2, x3 = np.empty(n), np.empty((NB, 3)), np.empty((NB, 3)), np.empty(4)
-    x4, x5 = np.empty(3), np.empty((2, 2, NF))
+    Rv, Rn, dx, db, qn_, diag, every = nw
+    w0, w1, w2, w3, w4, w5, w6, x0, x1, x2, x3, x4, x5 = rw
     nj = 0
     residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
                   ctab, r0, creep_law, mu, G, slip, c_n, Rv, diag, every, every, w0, w1, w2, w3,
                   w4, w5, w6, x0, x1, x2, x3, x4, x5)
     fresh = False
     if state[0] == 0:
-        jacobian_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
-                        F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J)
-        LU[:, :] = J
+        jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                      F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, True, jw)
+        _copy2(LU, J)
         nj += 1
         fresh = True
         if not lu_factor(LU, piv):
@@ -93,7 +106,8 @@ def newton_kernel(
     reuse = False  # natural test: db = J^-1 R(q) with the current factors, the next correction
     for it in range(1, max_iter + 1):
         if reuse:
-            dx[:] = db
+            for i in range(n):
+                dx[i] = db[i]
         else:
             lu_solve(LU, piv, Rv, dx)
         nr = 0.0
@@ -155,9 +169,10 @@ def newton_kernel(
                 Rv[i] = Rn[i]
         reuse = False
         if (not ok) or (slow and not fresh) or lam < 1.0:
-            jacobian_kernel(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
-                            arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J)
-            LU[:, :] = J
+            jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
+                          arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, True,
+                          jw)
+            _copy2(LU, J)
             nj += 1
             fresh = True
             if not lu_factor(LU, piv):

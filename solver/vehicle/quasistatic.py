@@ -61,17 +61,21 @@ is the paper's eq. (12), q_dot_{n+1} = 2 (q_{n+1} - q_n) / h_v - q_dot_n; the ca
 inv_h = (1 + alpha) / (2 h_v) and alpha qd_n for the weighted form (alpha = 0: backward
 differences), and inv_h = 0, qd_n = 0 for a steady state. The Jacobian is the central
 difference of the compiled residual, bodies that share no equations stepped together (20 x 2
-residual calls, each recomputing only the parts that depend on the stepped bodies); the
-compiled modified Newton used when marching is in :mod:`solver.vehicle.modified_newton`.
+residual calls, each recomputing only the parts that depend on the stepped bodies; the
+marching modified Newton takes the forward difference, 20 calls), in
+:mod:`solver.vehicle.fd_jacobian`; that Newton is in :mod:`solver.vehicle.modified_newton`.
 
 Compiled without reference counting: numba updates the reference count of every array
 argument of a compiled function atomically at each call (on the 20 km route 20-25 % of the
 run time went to these updates) and drops them only where nothing in the function releases an
 array (a temporary of an array expression, a view, an array created there, an array variable
-reassigned in a loop). The kernels that create no arrays -- residual_core and its parts here,
-contact_kernel, the kinematics' pose, lu_factor/lu_solve -- are therefore compiled with
-``_nrt=False``: their callers pass work arrays, and rows are addressed by index (``A[k, i, j]``
-with ``k`` passed) rather than through views.
+reassigned in a loop), and a function that keeps them pays them again for every array it
+passes to a callee. The kernels that create no arrays -- residual_core and its parts here,
+fd_jacobian.jacobian_core, the marching Newton (modified_newton.newton_core), contact_kernel, the
+kinematics' pose, lu_factor/lu_solve -- are therefore compiled with ``_nrt=False``: their
+callers pass work arrays (residual_work, jacobian_work, newton_work: tuples, which cost
+nothing to pass or unpack there), rows are addressed by index (``A[k, i, j]`` with ``k``
+passed) rather than through views, and copies are written out as loops.
 """
 
 from __future__ import annotations
@@ -90,8 +94,8 @@ __all__ = [
     "NDIAG",
     "NQ",
     "UNKNOWNS",
-    "jacobian_kernel",
     "residual_kernel",
+    "residual_work",
     "wheelset_contact_forces",
 ]
 
@@ -129,9 +133,10 @@ F_ACTIVE, F_DELTA, F_N, F_GAMMA, F_R, F_YC, F_A, F_B, F_C11, F_C22, F_C23, F_C33
 
 @njit(cache=True, _nrt=False)
 def _rot_into(roll, pitch, yaw, R, k):
-    """R[k] = Rz(yaw) Ry(pitch) Rx(roll)."""
+    """R[k] = Rz(yaw) Ry(pitch) Rx(roll) (pitch 0, the wheelsets': cos and sin not called, they
+    are 1 and 0 exactly)."""
     cr, sr = math.cos(roll), math.sin(roll)
-    cp, sp = math.cos(pitch), math.sin(pitch)
+    cp, sp = (1.0, 0.0) if pitch == 0.0 else (math.cos(pitch), math.sin(pitch))
     cy, sy = math.cos(yaw), math.sin(yaw)
     R[k, 0, 0] = cy * cp
     R[k, 0, 1] = cy * sp * sr - sy * cr
@@ -535,114 +540,10 @@ def residual_core(
 
 
 @njit(cache=True)
-def _fd_colouring(el_i, arb, touch, colour):
-    """Bodies grouped for the finite differences; returns the number of groups.
-
-    touch (NB, NB) gets True where the equations of body k depend on the unknowns of body b
-    (b itself and the bodies tied to it by a suspension element or an anti-roll bar); colour
-    (NB) gets a group per body such that no two bodies of a group touch the same equations
-    (greedy distance-2 colouring: {carbody}, {bogie 1, wheelset 3}, {bogie 2, wheelset 1},
-    {wheelsets 2, 4})."""
-    for a in range(NB):
-        for b in range(NB):
-            touch[a, b] = a == b
-    for e in range(el_i.shape[0]):
-        touch[el_i[e, 1], el_i[e, 2]] = True
-        touch[el_i[e, 2], el_i[e, 1]] = True
-    for e in range(arb.shape[0]):
-        touch[int(arb[e, 0]), int(arb[e, 1])] = True
-        touch[int(arb[e, 1]), int(arb[e, 0])] = True
-    n_col = 0
-    for b in range(NB):
-        c = 0
-        clash = True
-        while clash:
-            clash = False
-            for b2 in range(b):
-                if colour[b2] == c:
-                    for k in range(NB):
-                        if touch[k, b] and touch[k, b2]:
-                            clash = True
-            if clash:
-                c += 1
-        colour[b] = c
-        n_col = max(n_col, c + 1)
-    return n_col
-
-
-@njit(cache=True)
-def jacobian_kernel(
-    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
-    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J,
-):
-    """Central-difference Jacobian dR/dq (35 x 35) with steps h (35) [m, rad, rad/s].
-
-    Unknown i of every body of a group of :func:`_fd_colouring` is stepped at once (20 pairs of
-    residual calls instead of 35): the equations a body's unknowns reach are not reached by the
-    others of its group, so every entry is, to the bit, that of stepping one unknown at a time
-    (0 where a body's equations do not depend on the unknown)."""
-    Rp = np.empty(NQ)
-    Rm = np.empty(NQ)
-    diag = np.empty(NDIAG)
-    touch = np.empty((NB, NB), dtype=np.bool_)
-    colour = np.empty(NB, dtype=np.int64)
-    n_col = _fd_colouring(el_i, arb, touch, colour)
-    # the parts of every body at q, once; each stepped residual recomputes only the parts
-    # that depend on the stepped bodies (residual_core), the others are the same bits
-    # separate arrays, not tuples: an element taken from a tuple is a new reference
-    ne = el_i.shape[0]
-    b0, b1, b2, b3 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5))
-    b4, b5, b6 = np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI))
-    w0, w1, w2, w3 = np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5))
-    w4, w5, w6 = np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI))
-    x0, x1, x2, x3 = np.empty(NQ), np.empty((NB, 3)), np.empty((NB, 3)), np.empty(4)
-    x4, x5 = np.empty(3), np.empty((2, 2, NF))
-    fresh = np.ones(NB, dtype=np.bool_)
-    need = np.ones(NB, dtype=np.bool_)
-    residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
-                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rp, diag, fresh, need, b0, b1,
-                  b2, b3, b4, b5, b6, x0, x1, x2, x3, x4, x5)
-    qq = q.copy()
-    for grp in range(n_col):
-        # the group's parts are recomputed in every call below; the others stay those at q
-        for b in range(NB):
-            fresh[b] = colour[b] == grp
-        for k in range(NB):  # the equations the group reaches
-            need[k] = False
-            for b in range(NB):
-                if fresh[b] and touch[k, b]:
-                    need[k] = True
-        w0[...] = b0
-        w1[...] = b1
-        w2[...] = b2
-        w3[...] = b3
-        w4[...] = b4
-        w5[...] = b5
-        w6[...] = b6
-        for i in range(5):
-            for sgn in range(2):
-                for b in range(NB):
-                    if colour[b] == grp:
-                        c = 5 * b + i
-                        qq[c] = q[c] + h[c] if sgn == 0 else q[c] - h[c]
-                # two calls, not one with Rs = Rp or Rm: an array variable assigned in the
-                # loop costs reference-count updates at every pass
-                if sgn == 0:
-                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
-                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
-                                  Rp, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
-                                  x2, x3, x4, x5)
-                else:
-                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
-                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
-                                  Rm, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
-                                  x2, x3, x4, x5)
-            for b in range(NB):
-                if colour[b] == grp:
-                    c = 5 * b + i
-                    qq[c] = q[c]
-                    for r in range(NQ):
-                        if touch[r // 5, b]:
-                            J[r, c] = (Rp[r] - Rm[r]) / (2.0 * h[c])
-                        else:
-                            J[r, c] = 0.0
+def residual_work(ne):
+    """Work arrays of :func:`residual_core` after ``every``: the parts (Arel, Ab, Rg, W, Fg,
+    EI, CI) and the scratch (qd, F, M, axle, fB, out), for a caller that evaluates the residual
+    repeatedly; ne: number of suspension elements."""
+    return (np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
+            np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)), np.empty(NQ),
+            np.empty((NB, 3)), np.empty((NB, 3)), np.empty(4), np.empty(3), np.empty((2, 2, NF)))

@@ -41,6 +41,7 @@ from ..numerics.newton import NewtonResult, newton
 from .conical import conical_table
 from .contact_prep import soften_vanishing_patches
 from .elements import VehicleArrays, build_arrays
+from .fd_jacobian import jacobian_kernel
 from .frames import BodyFrames, circular_frames
 from .kinematics import body_poses, lever_geometry, spring_geometry, suspension_kinematics
 from .params import VehicleParams, check_contact_distance, load_vehicle
@@ -53,7 +54,6 @@ from .quasistatic import (
     EQUATIONS,
     NDIAG,
     NQ,
-    jacobian_kernel,
     residual_kernel,
 )
 

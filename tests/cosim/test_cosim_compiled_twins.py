@@ -127,7 +127,7 @@ def test_compiled_exchange_step_gives_the_python_path_to_the_bit(monkeypatch, se
     assert len(statuses) >= fast.meta["steps"] / 50  # the compiled march does the work ...
     if "scenario.s_end" not in ov:
         assert handed_back > 0  # ... and hands steps back with the Jacobian restored
-    for key in ("steps", "newton_iterations", "halvings", "exchange_redos",
+    for key in ("steps", "newton_iterations", "jacobians", "halvings", "exchange_redos",
                 "max_coupling_defect_kg_s", "step_rejections"):
         assert fast.meta[key] == slow.meta[key], key
     if "scenario.s_end" not in ov:

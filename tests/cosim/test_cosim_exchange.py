@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from bands import band, band_gap
 from conftest import SAMPLES
 
 from solver import load_scenario, simulate
@@ -82,15 +83,19 @@ def test_long_route_controlled_exchange_matches_strong_coupling_at_every_step():
     d = _run("long_route_20km.toml")
     s = _run("long_route_20km.toml", **{"solver.coupling_iterations": 5})
     assert d.complete and s.complete
-    # the two runs take the same steps but where the step control or a halving decides a
-    # step differently (one halving on the whole route when written: 9280 against 9279 rows);
-    # the strongly coupled run is read at the default run's positions
+    # the two runs take different steps where the step control or a halving decides a step
+    # differently (9304 against 9289 rows); they are compared by their bands over two steps
+    # either side at the default run's steps (tests/bands.py), so that a valve switch or
+    # contact jump placed one step apart is not taken for a coupling error (read point by
+    # point at the same positions: 4.5 g/s and 0.29 kN at such single events)
     x, xs = np.asarray(d["s"]), np.asarray(s["s"])
-    dev = max(float(np.max(np.abs(np.asarray(d[n]) - np.interp(x, xs, s[n])))) for n in ORIFICES)
-    # measured when written: 0.20 g/s (peak flow 14.5 g/s; explicit exchange: +-200 g/s)
-    assert dev <= 2e-3, dev
-    assert max(float(np.max(np.abs(np.asarray(d[n]) - np.interp(x, xs, s[n]))))
-               for n in WHEELS) <= 100.0  # 29 N when written
+
+    def dev(names):
+        return max(float(np.max(band_gap(band(x, d[n], x), band(xs, s[n], x)))) for n in names)
+
+    # measured: 0.13 g/s (peak flow 14.5 g/s; explicit exchange: +-200 g/s), wheel loads 5.7 N
+    assert dev(ORIFICES) <= 2e-3
+    assert dev(WHEELS) <= 100.0
 
 
 def test_q_star_is_exact_for_a_quadratic_motion_and_linear_where_the_step_grows():

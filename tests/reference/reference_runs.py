@@ -2,6 +2,11 @@
 
 ``python tests/reference/reference_runs.py`` rewrites the files after a deliberate change of
 the physics (say why in the commit); speed work and refactoring must leave them unchanged.
+
+For each grid point the file keeps the channel's value (interpolated) and its band [lo, hi]
+over two of the run's steps either side (tests/bands.py): a different step sequence that
+places a contact jump or a levelling-valve switch a step earlier or later passes, a shift of
+the results does not.
 """
 
 from __future__ import annotations
@@ -10,6 +15,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # tests/: bands
+from bands import band, band_gap  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[1]
@@ -29,6 +37,18 @@ TOLERANCE = {".q": 10.0, ".p_a": 50.0, ".theta": 1e-5, ".mdot": 2e-4}  # N, Pa, 
 N_GRID = 241
 
 
+def from_channels(x_name: str, x: np.ndarray, channels: dict[str, np.ndarray]
+                  ) -> dict[str, np.ndarray]:
+    """The reference columns of a run: the grid, and per channel its value, lo and hi."""
+    grid = np.linspace(x[0], x[-1], N_GRID)
+    out = {x_name: grid}
+    for c in CHANNELS:
+        y = np.asarray(channels[c], dtype=float)
+        out[c] = np.interp(grid, x, y)
+        out[f"{c}:lo"], out[f"{c}:hi"] = band(x, y, grid)
+    return out
+
+
 def sample(name: str) -> dict[str, np.ndarray]:
     """Run a shipped scenario and sample the reference channels on its grid (t on the rig,
     s on tracks)."""
@@ -36,12 +56,13 @@ def sample(name: str) -> dict[str, np.ndarray]:
 
     sol = solver.simulate(solver.load_scenario(ROOT / "sample_tracks" / SCENARIOS[name]))
     x_name = "t" if name == "rig" else "s"
-    x = np.asarray(sol[x_name], dtype=float)
-    grid = np.linspace(x[0], x[-1], N_GRID)
-    out = {x_name: grid}
-    for c in CHANNELS:
-        out[c] = np.interp(grid, x, np.asarray(sol[c], dtype=float))
-    return out
+    return from_channels(x_name, np.asarray(sol[x_name], dtype=float),
+                         {c: sol[c] for c in CHANNELS})
+
+
+def gap(a: dict[str, np.ndarray], b: dict[str, np.ndarray], c: str) -> np.ndarray:
+    """Per grid point, how far apart the bands of channel c of two runs are (0: overlap)."""
+    return band_gap((a[f"{c}:lo"], a[f"{c}:hi"]), (b[f"{c}:lo"], b[f"{c}:hi"]))
 
 
 def write(name: str, data: dict[str, np.ndarray]) -> Path:

@@ -1,4 +1,4 @@
-"""Benchmark: time from a value change in the web app to updated plots (budget 1.5 s).
+"""Benchmark: time from a value change in the web app to updated plots (budget 0.5 s).
 
 Run: ``.venv/bin/python tests/ui/bench_ui_value_change.py [--fake] [--browser] [--rig]
 [--route-lag]``. Prints only.
@@ -176,12 +176,12 @@ def main() -> None:
     if not a.route_lag:
         t = bench_value_change(sim, repeats=a.repeats)
         print(f"value change -> updated plots, server side, {name}: "
-              + ", ".join(f"{x:.2f} s" for x in t) + "  (budget 1.5 s)")
+              + ", ".join(f"{x:.2f} s" for x in t) + "  (budget 0.5 s)")
     if a.browser:
         rows = browser_times(sim, a.repeats, a.rig, live=not a.no_live)
         what = "rig lateral force + Enter" if a.rig else "single-curve speed"
         print(f"{what} -> new key figures visible in Chromium (software GL), {name}: "
-              + ", ".join(f"{r['total']:.2f} s" for r in rows) + "  (budget 1.5 s)")
+              + ", ".join(f"{r['total']:.2f} s" for r in rows) + "  (budget 0.5 s)")
         print(f"  median split: {_fmt_parts(rows)}")
         if a.verbose:
             for r in rows:

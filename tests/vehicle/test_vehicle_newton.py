@@ -7,8 +7,9 @@ import pytest
 
 from solver.errors import ConvergenceError, ParameterError
 from solver.vehicle import QuasiStaticModel, QuasiStaticStepper, steady_curving
+from solver.vehicle.fd_jacobian import _fd_colouring, jacobian_kernel
 from solver.vehicle.frames import circular_frames
-from solver.vehicle.quasistatic import NB, NQ, _fd_colouring
+from solver.vehicle.quasistatic import NB, NQ
 from solver.vehicle.steady import _FD_STEP, cant_angle
 
 
@@ -52,6 +53,32 @@ def test_grouped_jacobian_is_the_columnwise_central_difference_to_the_bit(model,
             ref[:, c] = (model.residual(qp, base.frames, **kw)[0]
                          - model.residual(qm, base.frames, **kw)[0]) / (2.0 * _FD_STEP[c])
         assert np.array_equal(J.view(np.int64), ref.view(np.int64))
+
+
+def test_one_sided_grouped_jacobian_is_the_columnwise_forward_difference_to_the_bit(model):
+    # the marching Newton's Jacobian: reference one unknown stepped at a time through the
+    # Python residual, (R(q + h e_c) - R(q)) / h with the same steps; in two-point contact
+    # (R 160 m, no cant, 15 m/s) and with nonzero rates
+    base = steady_curving(model, 160.0, 0.0, 15.0)
+    rng = np.random.default_rng(11)
+    q = base.q + rng.normal(0.0, 2e-5, NQ)
+    kw = {"q_n": q - rng.normal(0.0, 1e-5, NQ), "qd_n": rng.normal(0.0, 1e-3, NQ),
+          "h_v": 0.1, "alpha": 0.0}
+    qn, qdn, ih = model._rates(q, kw["q_n"], kw["qd_n"], kw["h_v"], kw["alpha"])
+    J = np.empty((NQ, NQ))
+    jacobian_kernel(q, qn, qdn, ih, *model._args(base.frames, None, None), _FD_STEP, J, True)
+    R0 = model.residual(q, base.frames, **kw)[0]
+    ref = np.empty((NQ, NQ))
+    for c in range(NQ):
+        qp = q.copy()
+        qp[c] += _FD_STEP[c]
+        ref[:, c] = (model.residual(qp, base.frames, **kw)[0] - R0) / _FD_STEP[c]
+    assert np.array_equal(J.view(np.int64), ref.view(np.int64))
+    # and within the forward difference's truncation error of the central one: ~h/(4 delta)
+    # relative on the Hertz contact (h = 1e-7 m, delta ~ 0.1 mm), 1e-3 of the column scale
+    Jc = model.jacobian(q, base.frames, **kw)
+    scale = np.max(np.abs(Jc), axis=0) + 1e-3
+    assert np.max(np.abs(J - Jc) / scale) <= 1e-3
 
 
 def test_natural_damping_steps_across_an_arc_boundary(model):

@@ -1,0 +1,188 @@
+"""Finite-difference Jacobian dR/dq of the quasi-static residual (compiled).
+
+The bodies are grouped so that no two bodies of a group reach the same equations
+(:func:`_fd_colouring`: 4 groups of the 7 bodies); unknown i of every body of a group is
+stepped at once, and each stepped residual recomputes only the parts of the stepped bodies
+(:func:`solver.vehicle.quasistatic.residual_core`), the others being those at q. Central
+differences by default (20 x 2 residual calls), forward ones for the marching Newton (20).
+
+Symbols
+-------
+=========  ==============================================================  =============
+symbol     meaning                                                         unit
+=========  ==============================================================  =============
+q          unknowns (35): per body y, z, roll, pitch or spin, yaw          m, rad
+R          residual (35): force and moment balances, axle torque           N, N m
+J          dR/dq (35 x 35)                                                 N/m, N m/rad
+h          finite-difference steps (35)                                    m, rad
+touch      touch[k, b]: the equations of body k depend on body b's unknowns  -
+colour     group of each body                                              -
+=========  ==============================================================  =============
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from .quasistatic import NB, NDIAG, NQ, residual_core, residual_work
+
+__all__ = ["jacobian_core", "jacobian_kernel", "jacobian_work"]
+
+
+@njit(cache=True)
+def _fd_colouring(el_i, arb, touch, colour):
+    """Bodies grouped for the finite differences; returns the number of groups.
+
+    touch (NB, NB) gets True where the equations of body k depend on the unknowns of body b
+    (b itself and the bodies tied to it by a suspension element or an anti-roll bar); colour
+    (NB) gets a group per body such that no two bodies of a group touch the same equations
+    (greedy distance-2 colouring: {carbody}, {bogie 1, wheelset 3}, {bogie 2, wheelset 1},
+    {wheelsets 2, 4})."""
+    for a in range(NB):
+        for b in range(NB):
+            touch[a, b] = a == b
+    for e in range(el_i.shape[0]):
+        touch[el_i[e, 1], el_i[e, 2]] = True
+        touch[el_i[e, 2], el_i[e, 1]] = True
+    for e in range(arb.shape[0]):
+        touch[int(arb[e, 0]), int(arb[e, 1])] = True
+        touch[int(arb[e, 1]), int(arb[e, 0])] = True
+    n_col = 0
+    for b in range(NB):
+        c = 0
+        clash = True
+        while clash:
+            clash = False
+            for b2 in range(b):
+                if colour[b2] == c:
+                    for k in range(NB):
+                        if touch[k, b] and touch[k, b2]:
+                            clash = True
+            if clash:
+                c += 1
+        colour[b] = c
+        n_col = max(n_col, c + 1)
+    return n_col
+
+
+@njit(cache=True, _nrt=False)
+def _copy2(dst, src):
+    """dst[:, :] = src, without the reference counting of a slice assignment."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[i, j] = src[i, j]
+
+
+@njit(cache=True, _nrt=False)
+def _copy3(dst, src):
+    """dst[:, :, :] = src, without the reference counting of a slice assignment."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            for k in range(src.shape[2]):
+                dst[i, j, k] = src[i, j, k]
+
+
+@njit(cache=True)
+def jacobian_work(ne):
+    """Work arrays of :func:`jacobian_core`: residuals (R+, R-), diagnostics, the colouring
+    (touch, colour), the stepped and needed bodies, the stepped state, the parts at q and
+    those of a stepped call (:func:`residual_work`)."""
+    r0 = residual_work(ne)
+    r1 = residual_work(ne)
+    return (np.empty(NQ), np.empty(NQ), np.empty(NDIAG), np.empty((NB, NB), dtype=np.bool_),
+            np.empty(NB, dtype=np.int64), np.empty(NB, dtype=np.bool_),
+            np.empty(NB, dtype=np.bool_), np.empty(NQ), r0[0], r0[1], r0[2], r0[3], r0[4],
+            r0[5], r0[6], r1[0], r1[1], r1[2], r1[3], r1[4], r1[5], r1[6], r1[7], r1[8], r1[9],
+            r1[10], r1[11], r1[12])
+
+
+@njit(cache=True, _nrt=False)
+def jacobian_core(
+    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
+    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J,
+    one_sided, jw,
+):
+    """Central-difference Jacobian dR/dq (35 x 35) with steps h (35) [m, rad, rad/s];
+    ``one_sided``: forward differences (R(q + h e_i) - R(q))/h, half the residual calls.
+
+    Unknown i of every body of a group of :func:`_fd_colouring` is stepped at once (20 pairs of
+    residual calls instead of 35, or 20 calls one-sided): the equations a body's unknowns
+    reach are not reached by the others of its group, so every entry is, to the bit, that of
+    stepping one unknown at a time (0 where a body's equations do not depend on the unknown).
+
+    The forward difference errs by ~h/(4 delta) relative on the Hertz contact (delta ~0.1 mm
+    its compression: ~2.5e-4), the central one by ~1e-8: the marching modified Newton, where J
+    only steers the iterations (the converged state is set by the residual and the
+    tolerances), takes the one-sided one; the full Newton, the steady states and
+    :meth:`QuasiStaticModel.jacobian` the central one. ``jw``: the work arrays of
+    :func:`jacobian_work` (compiled without reference counting, see the module docstring)."""
+    (Rp, Rm, diag, touch, colour, fresh, need, qq, b0, b1, b2, b3, b4, b5, b6, w0, w1, w2,
+     w3, w4, w5, w6, x0, x1, x2, x3, x4, x5) = jw
+    n_col = _fd_colouring(el_i, arb, touch, colour)
+    # the parts of every body at q, once; each stepped residual recomputes only the parts
+    # that depend on the stepped bodies (residual_core), the others are the same bits
+    for b in range(NB):
+        fresh[b] = True
+        need[b] = True
+    residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
+                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rm, diag, fresh, need, b0, b1,
+                  b2, b3, b4, b5, b6, x0, x1, x2, x3, x4, x5)
+    for i in range(NQ):
+        qq[i] = q[i]
+    for grp in range(n_col):
+        # the group's parts are recomputed in every call below; the others stay those at q
+        for b in range(NB):
+            fresh[b] = colour[b] == grp
+        for k in range(NB):  # the equations the group reaches
+            need[k] = False
+            for b in range(NB):
+                if fresh[b] and touch[k, b]:
+                    need[k] = True
+        _copy3(w0, b0)
+        _copy3(w1, b1)
+        _copy2(w2, b2)
+        _copy2(w3, b3)
+        _copy2(w4, b4)
+        _copy2(w5, b5)
+        for a in range(4):
+            _copy3(w6[a], b6[a])
+        for i in range(5):
+            for sgn in range(1 if one_sided else 2):
+                for b in range(NB):
+                    if colour[b] == grp:
+                        c = 5 * b + i
+                        qq[c] = q[c] + h[c] if sgn == 0 else q[c] - h[c]
+                if sgn == 0:
+                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
+                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
+                                  Rp, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
+                                  x2, x3, x4, x5)
+                else:
+                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
+                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
+                                  Rm, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
+                                  x2, x3, x4, x5)
+            for b in range(NB):
+                if colour[b] == grp:
+                    c = 5 * b + i
+                    qq[c] = q[c]
+                    for r in range(NQ):
+                        if touch[r // 5, b]:
+                            J[r, c] = ((Rp[r] - Rm[r]) / h[c] if one_sided
+                                       else (Rp[r] - Rm[r]) / (2.0 * h[c]))
+                        else:
+                            J[r, c] = 0.0
+
+
+@njit(cache=True)
+def jacobian_kernel(
+    q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
+    body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J,
+    one_sided=False,
+):
+    """:func:`jacobian_core` with its own work arrays: dR/dq into J (35 x 35) by central
+    differences (``one_sided``: forward) with steps h (35) [m, rad, rad/s]."""
+    jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
+                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, one_sided,
+                  jacobian_work(el_i.shape[0]))
