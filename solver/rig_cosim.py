@@ -89,12 +89,14 @@ def run_rig(sc: Scenario, progress=None, cancel=None) -> Solution:
         res = model.solve_full(fr, x0, reuse=have_J[0], **kw)
         if not res.converged and have_J[0]:
             run.newton_its += res.iterations
+            run.jacobians += res.jacobians
             res = model.solve_full(fr, x0, reuse=False, **kw)
         have_J[0] = res.converged
         if not res.converged:
             raise ConvergenceError(f"rig step did not converge at t = {t_:.3f} s; worst equation "
                                    f"'{EQUATIONS[res.worst]}' with |R| = {res.residual_norm:.3g}")
         run.newton_its += res.iterations
+        run.jacobians += res.jacobians
         return res.x
 
     F_eff, k_eff = cp.linearised_forces(y, u)

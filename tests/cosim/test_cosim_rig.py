@@ -150,3 +150,11 @@ def test_turning_the_bogie_tilts_the_lv_rod_as_the_closed_form_says():
 
         expected.append(brentq(gap, -0.3, 0.0))
     assert np.degrees(th - th0) == pytest.approx(np.degrees(expected), abs=1e-3)
+
+
+def test_rig_newton_carries_its_jacobian_from_step_to_step(rig):
+    # the rig's full Newton reuses its Jacobian across steps and refreshes it only where the
+    # contraction is slow (measured: 14 Jacobians for 580 steps); a fresh one at every step
+    # would count at least one per step
+    assert rig.meta["steps"] > 500
+    assert 1 <= rig.meta["jacobians"] <= rig.meta["steps"] / 10
