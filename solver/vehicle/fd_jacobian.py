@@ -15,7 +15,7 @@ q          unknowns (35): per body y, z, roll, pitch or spin, yaw          m, ra
 R          residual (35): force and moment balances, axle torque           N, N m
 J          dR/dq (35 x 35)                                                 N/m, N m/rad
 h          finite-difference steps (35)                                    m, rad
-touch      touch[k, b]: the equations of body k depend on body b's unknowns  -
+touch      touch[k, b]: body k's equations depend on body b's unknowns     -
 colour     group of each body                                              -
 =========  ==============================================================  =============
 """
@@ -116,7 +116,8 @@ def jacobian_core(
     only steers the iterations (the converged state is set by the residual and the
     tolerances), takes the one-sided one; the full Newton, the steady states and
     :meth:`QuasiStaticModel.jacobian` the central one. ``jw``: the work arrays of
-    :func:`jacobian_work` (compiled without reference counting, see the module docstring)."""
+    :func:`jacobian_work` (compiled without reference counting, see
+    :mod:`solver.vehicle.quasistatic`)."""
     (Rp, Rm, diag, touch, colour, fresh, need, qq, b0, b1, b2, b3, b4, b5, b6, w0, w1, w2,
      w3, w4, w5, w6, x0, x1, x2, x3, x4, x5) = jw
     n_col = _fd_colouring(el_i, arb, touch, colour)
