@@ -24,14 +24,23 @@ def band(x: np.ndarray, y: np.ndarray, grid: np.ndarray, window: float = WINDOW
     lo, hi = np.empty(grid.size), np.empty(grid.size)
     k = np.clip(np.searchsorted(x, grid), 1, x.size - 1)
     d = window * (x[k] - x[k - 1])
-    for i, g in enumerate(grid):
-        inside = y[(x >= g - d[i]) & (x <= g + d[i])]
-        ends = np.interp([g - d[i], g + d[i]], x, y)
-        lo[i] = min(inside.min(initial=np.inf), ends.min())
-        hi[i] = max(inside.max(initial=-np.inf), ends.max())
+    first = np.searchsorted(x, grid - d, side="left")  # x is increasing: the window's steps
+    last = np.searchsorted(x, grid + d, side="right")
+    ends_lo, ends_hi = np.interp(grid - d, x, y), np.interp(grid + d, x, y)
+    for i in range(grid.size):
+        inside = y[first[i]:last[i]]
+        lo[i] = min(inside.min(initial=np.inf), ends_lo[i], ends_hi[i])
+        hi[i] = max(inside.max(initial=-np.inf), ends_lo[i], ends_hi[i])
     return lo, hi
 
 
 def band_gap(a: tuple[np.ndarray, np.ndarray], b: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
     """Per grid point, how far apart two bands (lo, hi) are (0 where they overlap)."""
     return np.maximum(np.maximum(a[0] - b[1], b[0] - a[1]), 0.0)
+
+
+def run_gap(x_a: np.ndarray, y_a: np.ndarray, x_b: np.ndarray, y_b: np.ndarray,
+            grid: np.ndarray) -> np.ndarray:
+    """Per grid point, how far apart the bands of channel y of two runs (at their steps x_a,
+    x_b) are."""
+    return band_gap(band(x_a, y_a, grid), band(x_b, y_b, grid))

@@ -88,13 +88,10 @@ def jacobian_work(ne):
     """Work arrays of :func:`jacobian_core`: residuals (R+, R-), diagnostics, the colouring
     (touch, colour), the stepped and needed bodies, the stepped state, the parts at q and
     those of a stepped call (:func:`residual_work`)."""
-    r0 = residual_work(ne)
-    r1 = residual_work(ne)
-    return (np.empty(NQ), np.empty(NQ), np.empty(NDIAG), np.empty((NB, NB), dtype=np.bool_),
-            np.empty(NB, dtype=np.int64), np.empty(NB, dtype=np.bool_),
-            np.empty(NB, dtype=np.bool_), np.empty(NQ), r0[0], r0[1], r0[2], r0[3], r0[4],
-            r0[5], r0[6], r1[0], r1[1], r1[2], r1[3], r1[4], r1[5], r1[6], r1[7], r1[8], r1[9],
-            r1[10], r1[11], r1[12])
+    own = (np.empty(NQ), np.empty(NQ), np.empty(NDIAG), np.empty((NB, NB), dtype=np.bool_),
+           np.empty(NB, dtype=np.int64), np.empty(NB, dtype=np.bool_),
+           np.empty(NB, dtype=np.bool_), np.empty(NQ))
+    return own + residual_work(ne)[:7] + residual_work(ne)
 
 
 @njit(cache=True, _nrt=False)
@@ -154,26 +151,17 @@ def jacobian_core(
                     if colour[b] == grp:
                         c = 5 * b + i
                         qq[c] = q[c] + h[c] if sgn == 0 else q[c] - h[c]
-                if sgn == 0:
-                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
-                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
-                                  Rp, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
-                                  x2, x3, x4, x5)
-                else:
-                    residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i,
-                                  el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n,
-                                  Rm, diag, fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1,
-                                  x2, x3, x4, x5)
+                R = Rp if sgn == 0 else Rm
+                residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
+                              arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, R, diag,
+                              fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1, x2, x3, x4, x5)
             for b in range(NB):
                 if colour[b] == grp:
                     c = 5 * b + i
                     qq[c] = q[c]
+                    dq = h[c] if one_sided else 2.0 * h[c]
                     for r in range(NQ):
-                        if touch[r // 5, b]:
-                            J[r, c] = ((Rp[r] - Rm[r]) / h[c] if one_sided
-                                       else (Rp[r] - Rm[r]) / (2.0 * h[c]))
-                        else:
-                            J[r, c] = 0.0
+                        J[r, c] = (Rp[r] - Rm[r]) / dq if touch[r // 5, b] else 0.0
 
 
 @njit(cache=True)

@@ -8,7 +8,8 @@ the other way; on the 20 km route they part after ~4700 steps (the one-sided Jac
 marching Newton), and the runs are then compared by their bands over two steps either side
 (tests/bands.py), so that a contact jump or valve switch placed one step apart is not taken
 for an integrator error. Measured: pressures within 2.1e-6 relative (9.4e-7 by bands where the
-route's steps part; 1.6e-9 .. 2.6e-8 on the others), wheel loads within 0.06 N everywhere.
+route's steps part; 1.6e-9 .. 2.6e-8 on the others), wheel loads within 0.06 N but at the
+two route steps below.
 Compared point by point after the steps part, the route differs by up to 2e-4 in pressure and
 0.26 kN in wheel load at single events. Even by bands, single wheel loads of the route differ
 by up to 10.4 N at 2 of its 9290 steps (19.39 km, and 18.40 km where both runs take the same
@@ -23,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bands import band, band_gap
+from bands import run_gap
 from conftest import SAMPLES
 
 from solver import load_scenario, simulate
@@ -48,8 +49,7 @@ def test_default_air_integrator_matches_rk4_at_1ms_and_keeps_the_mass_bookkeepin
         dev = {c: np.abs(ros[c] - rk4[c]) for c in PRESSURES + WHEELS}
     else:  # the steps part somewhere: by bands, at the reference run's steps
         grid = np.asarray(rk4[x], dtype=float)
-        dev = {c: band_gap(band(ros[x], ros[c], grid), band(rk4[x], rk4[c], grid))
-               for c in PRESSURES + WHEELS}
+        dev = {c: run_gap(ros[x], ros[c], rk4[x], rk4[c], grid) for c in PRESSURES + WHEELS}
     for p in PRESSURES:
         assert np.max(dev[p] / rk4[p]) <= 1e-4, p
     worst = np.max([dev[w] for w in WHEELS], axis=0)

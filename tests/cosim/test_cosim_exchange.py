@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bands import band, band_gap
+from bands import run_gap
 from conftest import SAMPLES
 
 from solver import load_scenario, simulate
@@ -91,7 +91,7 @@ def test_long_route_controlled_exchange_matches_strong_coupling_at_every_step():
     x, xs = np.asarray(d["s"]), np.asarray(s["s"])
 
     def dev(names):
-        return max(float(np.max(band_gap(band(x, d[n], x), band(xs, s[n], x)))) for n in names)
+        return max(float(np.max(run_gap(x, d[n], xs, s[n], x))) for n in names)
 
     # measured: 0.13 g/s (peak flow 14.5 g/s; explicit exchange: +-200 g/s), wheel loads 5.7 N
     assert dev(ORIFICES) <= 2e-3
