@@ -66,6 +66,7 @@ from .exchange import (
     REDO_MAX,
     CompiledMarch,
     compiled_exchange,
+    exchange_work,
     extrapolate_q,
     judge_step,
     level_step,
@@ -73,12 +74,13 @@ from .exchange import (
 )
 from .limits import locate_stop
 from .pneumatics.network import load_network
-from .pneumatics.network_stiff import ATOL, stiff_advance
+from .pneumatics.network_stiff import ATOL, stiff_advance, stiff_work
 from .scenario import Scenario
 from .solution import Solution
 from .track import Track
 from .vehicle import QuasiStaticModel, QuasiStaticStepper, steady_curving
 from .vehicle.frames import BodyFrames, track_frames
+from .vehicle.modified_newton import newton_work
 from .vehicle.quasistatic import D_NP, DW, NDIAG, NQ
 from .vehicle.steady import _CREEP_IDS, _FD_STEP, _MAX_STEP, _TOL_X, channels_from_arrays
 
@@ -227,6 +229,18 @@ class _Run:
         #: vented LV (0..3, -1: none) and the time it opens [s]
         self.vent_args = (cp.vent[0] - 1, float(cp.vent[1])) if cp.vent is not None else (-1, 0.0)
         self.exchange_args = (controlled, s.coupling_iterations, s.exchange_tol, REDO_MAX)
+        self._kernel_work: tuple | None = None
+
+    def kernel_work(self, n_y: int, n_u: int) -> tuple:
+        """Work arrays of the compiled exchange (the vehicle Newton's, the adaptive air
+        integrator's and the exchange's own), allocated at the first call of the run: they
+        carry nothing from one call to the next."""
+        if self._kernel_work is None:
+            net = self.cp.net.arrays
+            self._kernel_work = (newton_work(self.model.arrays.el_i.shape[0]),
+                                 stiff_work(n_y, n_u, net),
+                                 *exchange_work(n_y, n_u, self.cp._nn, net))
+        return self._kernel_work
 
     def air(self, y: np.ndarray, t: float, t_n: float, u: np.ndarray, u_n: np.ndarray,
             h0: float) -> tuple[np.ndarray, np.ndarray, float]:

@@ -44,7 +44,13 @@ from .pneumatics.air_spring import (
     stopper_force,
 )
 from .pneumatics.network import PneumaticNetwork
-from .pneumatics.network_kernel import network_rhs, node_states
+from .pneumatics.network_kernel import (
+    network_rhs,
+    network_rhs_into,
+    node_states,
+    node_states_into,
+    rhs_work,
+)
 from .vehicle.kinematics import suspension_kinematics
 
 
@@ -76,11 +82,16 @@ def _linearised_kernel(y, u, net, n_nodes, iu_d, node_a, P_at, sp_i, sp_f, v_x, 
                        kappa, V_add, F, k):
     """F_AS - k_AS d* [N] into F and k_AS [N/m] into k (4 each) at air state y and inputs u:
     node states, spring forces and stiffness in one call (see :meth:`linearised_forces`)."""
-    nv = net[0].shape[0]
-    P = np.empty(n_nodes)
-    T = np.empty(n_nodes)
-    node_states(y[:nv].copy(), u, net, P, T)
-    d = np.empty(4)
+    _linearised_into(y, u, net, iu_d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa, V_add,
+                     F, k, air_side_work(y.shape[0], n_nodes, net))
+
+
+@njit(cache=True, error_model="numpy")
+def _linearised_into(y, u, net, iu_d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa, V_add,
+                     F, k, xw):
+    """:func:`_linearised_kernel` with the work arrays ``xw`` of :func:`exchange_work`."""
+    P, T, d, _, _, _, _, work = xw
+    node_states_into(y, u, net, P, T, work)
     for j in range(4):
         d[j] = u[iu_d[j]]
     _spring_forces_kernel(P, d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa, True, F, k,
@@ -90,13 +101,30 @@ def _linearised_kernel(y, u, net, n_nodes, iu_d, node_a, P_at, sp_i, sp_f, v_x, 
 
 
 @njit(cache=True, error_model="numpy")
+def air_side_work(n_y, n_nodes, net):
+    """Work arrays of the air side of one exchange (:func:`_linearised_into`,
+    :func:`_flow_change_into`, :func:`_inputs_into`): node P [Pa], T [K], four spring
+    deflections and lever angles, a state rate and two sets of link flows, and the
+    right-hand side's own (:func:`~solver.pneumatics.network_kernel.rhs_work`)."""
+    nl = net[5].shape[0]
+    return (np.empty(n_nodes), np.empty(n_nodes), np.empty(4), np.empty(4), np.empty(n_y),
+            np.empty(nl), np.empty(nl), rhs_work(n_y, net))
+
+
+@njit(cache=True, error_model="numpy")
 def _inputs_kernel(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
                    u):
     """Network inputs u (d_A [m] and theta_L [rad] at their indices iu, others 0) at vehicle
     state q in frames O, A: the values of :meth:`AirVehicleCoupling.inputs` (dz_new < 0: no
     dead-zone override; vent_j < 0: no vented spring, else that LV (0..3) at theta_vent)."""
-    d = np.empty(4)
-    th = np.empty(4)
+    _inputs_into(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent, u,
+                 np.empty(4), np.empty(4))
+
+
+@njit(cache=True, error_model="numpy")
+def _inputs_into(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent, u,
+                 d, th):
+    """:func:`_inputs_kernel` with work arrays d, th (4 each) for the deflections and angles."""
     suspension_kinematics(q, O, A, body, sg, lg, d, th)
     for i in range(u.shape[0]):
         u[i] = 0.0
@@ -114,16 +142,17 @@ def _inputs_kernel(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, 
 @njit(cache=True, error_model="numpy")
 def _flow_change_kernel(y, u_a, u_b, net, n_nodes):
     """max |q(y, u_b) - q(y, u_a)| over the links [kg/s] (two RHS evaluations)."""
-    nl = net[5].shape[0]
-    dy = np.empty(y.shape[0])
-    qa = np.empty(nl)
-    qb = np.empty(nl)
-    P = np.empty(n_nodes)
-    T = np.empty(n_nodes)
-    network_rhs(y.copy(), u_a, net, dy, qa, P, T)
-    network_rhs(y.copy(), u_b, net, dy, qb, P, T)
+    return _flow_change_into(y, u_a, u_b, net, air_side_work(y.shape[0], n_nodes, net))
+
+
+@njit(cache=True, error_model="numpy")
+def _flow_change_into(y, u_a, u_b, net, xw):
+    """:func:`_flow_change_kernel` with the work arrays ``xw`` of :func:`exchange_work`."""
+    P, T, _, _, dy, qa, qb, work = xw
+    network_rhs_into(y, u_a, net, dy, qa, P, T, work)
+    network_rhs_into(y, u_b, net, dy, qb, P, T, work)
     m = 0.0
-    for i in range(nl):
+    for i in range(qa.shape[0]):
         m = max(m, abs(qb[i] - qa[i]))
     return m
 

@@ -36,13 +36,13 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numba import njit
 
-from .coupling import _flow_change_kernel, _inputs_kernel, _linearised_kernel
+from .coupling import _flow_change_into, _inputs_into, _linearised_into, air_side_work
 from .pneumatics.network_kernel import rk4_advance
-from .pneumatics.network_stiff import stiff_advance
+from .pneumatics.network_stiff import stiff_advance_into, stiff_work
 from .track_kernel import body_frames, speed_at, step_zone
 from .vehicle.kinematics import body_poses, suspension_kinematics
 from .vehicle.modified_newton import newton_core, newton_work
-from .vehicle.quasistatic import NDIAG, NQ, residual_kernel
+from .vehicle.quasistatic import NDIAG, NQ, residual_core
 
 if TYPE_CHECKING:
     from .cosim import _Run
@@ -51,7 +51,7 @@ if TYPE_CHECKING:
     from .vehicle.march import QuasiStaticStepper
 
 __all__ = ["BDF2_GROWTH", "BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "LEVELS", "REDO_MAX",
-           "CompiledMarch", "compiled_exchange", "exchange_kernel", "judge_step",
+           "CompiledMarch", "compiled_exchange", "exchange_kernel", "exchange_work", "judge_step",
            "lateral_error", "level_step", "march_block", "rate_weight", "step_control"]
 
 REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
@@ -83,13 +83,14 @@ def rate_weight(alpha, bdf2, h, h_1):
 @njit(cache=True)
 def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
                   ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f, tol_x,
-                  max_step, natural, q_new, qd, info5, start, vw):
+                  max_step, natural, q_new, qd, info5, start, vw, q_pred, qdn):
     """:meth:`QuasiStaticStepper.step` without its full-Newton fallback and its diagnostics:
     q_new, qd of the solved step; returns False where the Python stepper would call the full
     Newton. Newton starts from the predictor q0 + h_v qd0, or from ``start`` if it is not
-    empty."""
-    q_pred = q0 + h_v * qd0 if start.shape[0] == 0 else start.copy()
-    qdn = alpha * qd0
+    empty. q_pred, qdn (NQ): work arrays."""
+    for i in range(q0.shape[0]):
+        q_pred[i] = q0[i] + h_v * qd0[i] if start.shape[0] == 0 else start[i]
+        qdn[i] = alpha * qd0[i]
     ih = 0.5 * (1.0 + alpha) / h_v
     q_new[:] = q_pred
     info5[:] = 0.0
@@ -107,20 +108,36 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
         info5[2] += nj
     if info5[0] != 1.0:
         return False
-    qd[:] = (1.0 + alpha) * (q_new - q0) / h_v - alpha * qd0
+    for i in range(q0.shape[0]):
+        qd[i] = (1.0 + alpha) * (q_new[i] - q0[i]) / h_v - alpha * qd0[i]
     qd[19::5] = 0.0
     return True
 
 
 @njit(cache=True)
-def _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0):
+def _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw):
     """Air state at the step end: RK4 in n_sub steps, or (stiff) the adaptive Rosenbrock
-    integrator from first step h0 [s]; and the integrator's last step [s] (0 for RK4)."""
+    integrator from first step h0 [s] with its work arrays ``aw``
+    (:func:`solver.pneumatics.network_stiff.stiff_work`; the state returned is one of them);
+    and the integrator's last step [s] (0 for RK4)."""
     if stiff:
-        y_n, _, _, h_last = stiff_advance(y, H, u, u_star, net, rtol, atol, h0)
-        return y_n, h_last
+        _, h_last = stiff_advance_into(y, H, u, u_star, net, rtol, atol, h0, aw[8], aw)
+        return aw[0][0], h_last
     y_n, _ = rk4_advance(y, H, n_sub, u, u_star, net)
     return y_n, 0.0
+
+
+@njit(cache=True)
+def exchange_work(n_y, n_in, n_nodes, net):
+    """Work arrays (xw, xk) of :func:`exchange_kernel` for an air state of n_y entries, n_in
+    network inputs and n_nodes nodes: those of its air side
+    (:func:`solver.coupling.air_side_work`) and its own (forces and stiffnesses of the
+    springs, Newton counters, trial solutions, relaxed inputs and their residuals, the
+    diagnostics' residual, predictor and rates)."""
+    xk = (np.empty(4), np.empty(4), np.zeros(5), np.empty(NQ), np.empty(NQ), np.empty(n_in),
+          np.empty(n_in), np.empty(n_in), np.empty(n_in), np.empty(NQ), np.empty(NQ),
+          np.empty(NQ), np.empty(NQ), np.empty(0), np.empty(NQ))
+    return air_side_work(n_y, n_nodes, net), xk
 
 
 @njit(cache=True)
@@ -130,7 +147,7 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
                     net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa_sp,
                     V_add, sg, lg, theta_0, dz_file, dz_new, vent_j, theta_vent,
                     controlled, coupling_iterations, exchange_tol, redo_max,
-                    q_out, qd_out, diag_out, y_out, u_out, info, vw):
+                    q_out, qd_out, diag_out, y_out, u_out, info, vw, aw, xw, xk):
     """One macro step of :func:`solver.cosim._exchange` (the stepper's solve closure of
     :func:`solver.cosim._advance` included) on the modified-Newton path.
 
@@ -138,17 +155,18 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     (q - q_0)/h_v that BDF2 steps take as their qd_0), diag_out, y_out (air state at t_{n+1}),
     u_out (inputs of the solved q) and info = [status, Newton iterations, redos, last coupling
     defect [kg/s], last step of the adaptive air integrator in the first pass [s] (stiff:
-    that integrator, RK4 otherwise), Jacobians evaluated]; vw: the vehicle Newton's work
-    arrays (:func:`solver.vehicle.modified_newton.newton_work`); status FALLBACK leaves the
+    that integrator, RK4 otherwise), Jacobians evaluated]; vw, aw: the work arrays of the
+    vehicle Newton (:func:`solver.vehicle.modified_newton.newton_work`) and of the adaptive
+    air integrator (:func:`solver.pneumatics.network_stiff.stiff_work`); xw, xk: those of
+    the air side and of this kernel (:func:`exchange_work`); status FALLBACK leaves the
     outputs undefined and J, LU, piv, state changed (the caller restores them)."""
     n_in = u.shape[0]
-    F = np.empty(4)
-    k = np.empty(4)
-    info5 = np.zeros(5)
-    qd_try = np.empty(NQ)
-    q_it = np.empty(NQ)
-    u_new = np.empty(n_in)
-    no_start = np.empty(0)
+    (F, k, info5, qd_try, q_it, u_new, u_st, r, r_old, R, nqd, q_pred, qdn, no_start,
+     qd_start) = xk
+    for i in range(n_in):
+        u_st[i] = u_star[i]  # relaxed below in place; the caller's array stays as it was
+        r_old[i] = 0.0
+    u_star = u_st
     info[0] = FALLBACK
     info[1] = 0.0
     info[2] = 0.0
@@ -157,67 +175,82 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     its = 0
     jac = 0
 
-    y_star, h_air = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0)
-    _linearised_kernel(y_star, u_star, net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y,
-                       a_x, a_y, kappa_sp, V_add, F, k)
+    y_star, h_air = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
+    _linearised_into(y_star, u_star, net, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y,
+                     kappa_sp, V_add, F, k, xw)
     if not _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f,
                          arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f,
-                         tol_x, max_step, natural, q_out, qd_out, info5, no_start, vw):
+                         tol_x, max_step, natural, q_out, qd_out, info5, no_start, vw, q_pred,
+                         qdn):
         return
     its += int(info5[1])
     jac += int(info5[2])
-    _inputs_kernel(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
-                   u_new)
+    _inputs_into(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
+                 u_new, xw[2], xw[3])
     n = 0
     change = np.inf
     omega = 1.0
-    r_old = np.zeros(n_in)
     defect = 0.0
     while True:
         forced = n < coupling_iterations and change >= 1e-9
-        defect = _flow_change_kernel(y_star, u_star, u_new, net, n_nodes) if controlled else 0.0
+        defect = _flow_change_into(y_star, u_star, u_new, net, xw) if controlled else 0.0
         if not forced and not (controlled and defect > exchange_tol and n < redo_max):
             break
-        r = u_new - u_star
+        for i in range(n_in):
+            r[i] = u_new[i] - u_star[i]
         if controlled:  # Aitken's dynamic relaxation (as in solver.cosim._exchange)
             if n == 0:
                 omega = 1.0
             else:
-                dr = r - r_old
-                den = float(np.dot(dr, dr))
+                den = 0.0
+                num = 0.0
+                for i in range(n_in):  # dr = r - r_old: <dr, dr>, <r_old, dr>
+                    dri = r[i] - r_old[i]
+                    den += dri * dri
+                    num += r_old[i] * dri
                 if den > 0:
-                    omega = min(max(-omega * np.dot(r_old, dr) / den, 0.1), 2.0)
+                    omega = min(max(-omega * num / den, 0.1), 2.0)
                 else:
                     omega = 1.0
-            r_old = r
-        u_star = u_star + (omega if controlled else 1.0) * r
-        y_star, _ = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0)
-        _linearised_kernel(y_star, u_star, net, n_nodes, iu, node_a, P_at, sp_i, sp_f, v_x, v_y,
-                           a_x, a_y, kappa_sp, V_add, F, k)
+            for i in range(n_in):
+                r_old[i] = r[i]
+        w_r = omega if controlled else 1.0
+        for i in range(n_in):
+            u_star[i] = u_star[i] + w_r * r[i]
+        y_star, _ = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
+        _linearised_into(y_star, u_star, net, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x,
+                         a_y, kappa_sp, V_add, F, k, xw)
         # a redo starts Newton from the previous iterate: with backward differences the old
         # rate only sets the predictor q_n + h_v qd_n, not the equations; a BDF2 step's qd_n
         # enters its equations, so it is given the start itself
-        qd_start = (q_out - q0) / h_v if alpha == 0.0 else qd0
+        for i in range(NQ):
+            qd_start[i] = (q_out[i] - q0[i]) / h_v if alpha == 0.0 else qd0[i]
         start = q_out if slope and alpha != 0.0 else no_start
         if not _vehicle_step(q0, qd_start, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i,
                              el_f, arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state,
                              tol_f, tol_x, max_step, natural, q_it, qd_try, info5,
-                             start, vw):
+                             start, vw, q_pred, qdn):
             return
         its += int(info5[1])
         jac += int(info5[2])
-        change = np.max(np.abs(q_it - q_out))
-        q_out[:] = q_it
-        qd_out[:] = qd_try
-        _inputs_kernel(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j,
-                       theta_vent, u_new)
+        change = 0.0
+        for i in range(NQ):
+            change = max(change, abs(q_it[i] - q_out[i]))
+            q_out[i] = q_it[i]
+            qd_out[i] = qd_try[i]
+        _inputs_into(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j,
+                     theta_vent, u_new, xw[2], xw[3])
         n += 1
     # the stepper's diagnostics of the last solve (q_dot = qd_out, its forces F, k)
-    R = np.empty(NQ)
-    residual_kernel(q_out, q_out, 1.0 * (-qd_out), 1.0, O, A, kappa, phi_t, V, body, el_i,
-                    el_f, arb, F, k, ctab, r0, creep_law, mu, G, 0.0, 0.0, R, diag_out)
+    for i in range(NQ):
+        nqd[i] = 1.0 * (-qd_out[i])
+    every, rw = vw[0][6], vw[1]  # residual_kernel's call, with the Newton's work arrays
+    residual_core(q_out, q_out, nqd, 1.0, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k,
+                  ctab, r0, creep_law, mu, G, 0.0, 0.0, R, diag_out, every, every, rw[0], rw[1],
+                  rw[2], rw[3], rw[4], rw[5], rw[6], rw[7], rw[8], rw[9], rw[10], rw[11], rw[12])
     if slope:
-        qd_out[:] = (q_out - q0) / h_v
+        for i in range(NQ):
+            qd_out[i] = (q_out[i] - q0[i]) / h_v
         qd_out[19::5] = 0.0
     y_out[:] = y_star
     u_out[:] = u_new
@@ -361,6 +394,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     q_star = np.empty(q.shape[0])
     ix = np.zeros(6)
     vw = newton_work(veh[1].shape[0])  # once per block: the Newton's work arrays
+    aw = stiff_work(y.shape[0], u.shape[0], air[0])  # and the air integrator's
+    xw, xk = exchange_work(y.shape[0], u.shape[0], air[1], air[0])  # and the exchange's
     dA = np.empty(4)
     th = np.empty(4)
     info[1] = BLOCK_END
@@ -384,8 +419,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         extrapolate_q(q, q_prev, st[2], q_prev2, st[3], h_v, exchange[0], q_star)
         t_n = t + h_v
         vent_j = vent[0] if vent[0] >= 0 and t_n >= vent[1] - 1e-12 else -1
-        _inputs_kernel(q_star, O, A, body, sg, lg, air[2], theta_0, dz_file, dz_new, vent_j,
-                       theta_vent, u_star)
+        _inputs_into(q_star, O, A, body, sg, lg, air[2], theta_0, dz_file, dz_new, vent_j,
+                     theta_vent, u_star, xw[2], xw[3])
         H = t_n - t
         n_sub = max(1, int(math.ceil(H / h_a - 1e-9)))
         Jb[:] = J
@@ -396,7 +431,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         exchange_kernel(y, H, n_sub, stiff, rtol, atol, info[5], u, u_star, q, qd, h_v, alpha,
                         rates[1], O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
                         theta_0, dz_file, dz_new, vent_j, theta_vent, *exchange, q_out, qd_out,
-                        diag, y_out, u_out, ix, vw)
+                        diag, y_out, u_out, ix, vw, aw, xw, xk)
         retake = False
         if ix[0] == CONVERGED:
             retake, st[4] = judge_step(q_out, q, q_prev, h_v, st[2], q_prev2, st[3], alpha,
@@ -477,7 +512,7 @@ def compiled_exchange(run: _Run, stepper: QuasiStaticStepper, fr: BodyFrames, y:
                         stepper._state, stepper.tol_f, *run.newton_args,
                         stepper.damping == "natural", *run.air_args, *run.input_args, vent_j,
                         run.cp._theta_vent, *run.exchange_args, q_out, qd_out, diag, y_out,
-                        u_out, info, newton_work(run.model.arrays.el_i.shape[0]))
+                        u_out, info, *run.kernel_work(y.shape[0], u.shape[0]))
     except (ZeroDivisionError, FloatingPointError, np.linalg.LinAlgError):
         info[0] = FALLBACK
     if info[0] != CONVERGED:

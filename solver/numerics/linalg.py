@@ -10,7 +10,7 @@ import math
 
 from numba import njit
 
-__all__ = ["lu_factor", "lu_solve"]
+__all__ = ["lu_factor", "lu_solve", "lu_solve_row"]
 
 
 @njit(cache=True, _nrt=False)
@@ -66,3 +66,26 @@ def lu_solve(LU, piv, b, x):
         for c in range(i + 1, n):
             s -= LU[i, c] * x[c]
         x[i] = s / LU[i, i]
+
+
+@njit(cache=True, _nrt=False)
+def lu_solve_row(LU, piv, B, r):
+    """:func:`lu_solve` in place on row ``r`` of ``B`` (its first n entries): the same
+    operations, without the view of the row that a compiled caller would reference-count."""
+    n = LU.shape[0]
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            tmp = B[r, k]
+            B[r, k] = B[r, p]
+            B[r, p] = tmp
+    for i in range(n):
+        s = B[r, i]
+        for c in range(i):
+            s -= LU[i, c] * B[r, c]
+        B[r, i] = s
+    for i in range(n - 1, -1, -1):
+        s = B[r, i]
+        for c in range(i + 1, n):
+            s -= LU[i, c] * B[r, c]
+        B[r, i] = s / LU[i, i]

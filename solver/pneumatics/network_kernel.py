@@ -65,7 +65,8 @@ from .orifice import (
 from .power_table import table_power_c, table_row
 from .proportional_valve import spool_areas
 
-__all__ = ["link_flow", "network_rhs", "network_rhs_into", "node_states", "rhs_work", "rk4_advance"]
+__all__ = ["link_flow", "network_rhs", "network_rhs_into", "node_states", "node_states_into",
+           "rhs_work", "rk4_advance"]
 
 #: link kind codes (column 0 of link_i)
 POWER_LAW, ISO6358, NOZZLE, LEVELLING_VALVE, DPV, MASS_SOURCE, COMPRESSOR, PROP_VALVE = range(8)
@@ -415,6 +416,17 @@ def node_states(m, u, net, P, T):
     then boundaries) from masses ``m`` [kg] and inputs ``u``."""
     nv = net[0].shape[0]
     _run_kernel(m[:nv].copy(), 0.0, 0, u, u, net, np.empty(0), np.empty(0), P, T, MODE_STATES)
+
+
+@njit(cache=True, error_model="numpy")
+def node_states_into(y, u, net, P, T, work):
+    """:func:`node_states` from the state ``y`` (its volume masses [kg] first) with the work
+    arrays of :func:`rhs_work` (the same bits, without the allocations)."""
+    K, yt, rho, xs, VB, LB = work
+    (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas, pw_r,
+     pw_c) = net
+    _kernel(y, 0.0, 0, u, u, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y,
+            tab_n, R_gas, pw_r, pw_c, K, yt, yt, K[4], P, T, rho, xs, VB, LB, MODE_STATES)
 
 
 @njit(cache=True, error_model="numpy")

@@ -68,7 +68,11 @@ G = I/(h gamma) - J,  Y_i = y + sum_j A_ij K_j,  G K_i = f(t + alpha_i h, Y_i) +
 
 Hook-in: ``y_new, q_end, n_steps, h_last = stiff_advance(y, H, u_n, u_np1, net, rtol, atol, h0)``
 replaces ``rk4_advance(y, H, n_sub, u_n, u_np1, net)`` (``net`` = ``PneumaticNetwork.arrays``);
-pass ``h_last`` of the previous macro step as ``h0`` of the next.
+pass ``h_last`` of the previous macro step as ``h0`` of the next. A caller that integrates many
+macro steps allocates the work arrays once (``w = stiff_work(n_y, n_u, net)``, with the volume
+colouring and the link ports) and calls ``stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol,
+h0, stats, w)``, which leaves the state in ``w[0][0]`` and the flows in ``w[0][1]`` (the same
+bits; nothing carries over from one call to the next).
 """
 
 from __future__ import annotations
@@ -78,10 +82,11 @@ import math
 import numpy as np
 from numba import njit
 
-from ..numerics.linalg import lu_factor, lu_solve
+from ..numerics.linalg import lu_factor, lu_solve_row
 from .network_kernel import LEVELLING_VALVE, network_rhs_into, rhs_work, rk4_advance
 
-__all__ = ["RTOL", "ATOL", "stiff_advance", "stiff_advance_stats"]
+__all__ = ["RTOL", "ATOL", "stiff_advance", "stiff_advance_into", "stiff_advance_stats",
+           "stiff_work"]
 
 #: default tolerances: relative [-] and absolute [kg] on the volume masses. The pressures meet
 #: the 1e-4 acceptance rule by far at any rtol <= 1e-5; 1e-7 also keeps the orifice flows
@@ -165,7 +170,31 @@ def _breakpoints(u_n, u_np1, link_i, link_f, tab_x, tab_n):
     """Sorted fractions s in (0, 1) of the macro step where the lever angle of an LV crosses
     -theta_dz, +theta_dz (0 if theta_dz = 0) or a knot of its table outside the dead zone,
     with 0 and 1 added at the ends; fractions closer than 1e-9 are merged."""
-    cand = [0.0, 1.0]
+    cap = _breakpoint_capacity(link_i, tab_n)
+    out = np.empty(cap)
+    m = _breakpoints_into(u_n, u_np1, link_i, link_f, tab_x, tab_n, np.empty(cap), out)
+    return out[:m]
+
+
+@njit(cache=True)
+def _breakpoint_capacity(link_i, tab_n):
+    """Most fractions :func:`_breakpoints_into` can collect: 0, 1 and, per LV, its table's
+    knots, +-theta_dz and 0."""
+    cap = 2
+    for l in range(link_i.shape[0]):
+        if link_i[l, 0] == LEVELLING_VALVE:
+            cap += tab_n[link_i[l, 5]] + 3
+    return cap
+
+
+@njit(cache=True, _nrt=False)
+def _breakpoints_into(u_n, u_np1, link_i, link_f, tab_x, tab_n, cand, out):
+    """:func:`_breakpoints` into ``out`` (returns how many), ``cand`` the work array of the
+    candidates (both of :func:`_breakpoint_capacity` entries): kept sorted by insertion, as
+    few as they are."""
+    cand[0] = 0.0
+    cand[1] = 1.0
+    nc = 2
     for l in range(link_i.shape[0]):
         if link_i[l, 0] != LEVELLING_VALVE:
             continue
@@ -192,23 +221,26 @@ def _breakpoints(u_n, u_np1, link_i, link_f, tab_x, tab_n):
                 v = 0.0
             s = (v - th0) / d
             if 0.0 < s < 1.0:
-                cand.append(s)
-    a = np.sort(np.array(cand))
-    out = np.empty(a.shape[0])
+                i = nc  # insertion: cand[:nc] stays sorted
+                while cand[i - 1] > s:
+                    cand[i] = cand[i - 1]
+                    i -= 1
+                cand[i] = s
+                nc += 1
     out[0] = 0.0
     m = 1
-    for k in range(1, a.shape[0]):
-        if a[k] - out[m - 1] > 1e-9:
-            out[m] = a[k]
+    for k in range(1, nc):
+        if cand[k] - out[m - 1] > 1e-9:
+            out[m] = cand[k]
             m += 1
     out[m - 1] = 1.0  # the last kept point is 1 (or one merged with it)
-    return out[:m]
+    return m
 
 
 # --------------------------------------------------------------------------------------------
 # link space -> state, inputs, linear algebra
 # --------------------------------------------------------------------------------------------
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _incidence(g, q, us, link_i, nv, nl, out):
     """Map a link-space vector ``g`` (flows [kg/s] or their derivatives) to the state rates
     ``out`` (n_y,) exactly as the kernel distributes the flows ``q`` [kg/s] at inputs ``us``:
@@ -240,7 +272,7 @@ def _incidence(g, q, us, link_i, nv, nl, out):
             out[dst] += mag
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _held(s, s_a, s_b):
     """Fraction ``s`` of the macro step held EDGE inside the sub-interval [s_a, s_b]."""
     lo = s_a + EDGE
@@ -250,7 +282,7 @@ def _held(s, s_a, s_b):
     return min(max(s, lo), hi)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _inputs_at(s, s_a, s_b, u_n, u_np1, us):
     """Inputs ``us`` at fraction ``s`` of the macro step, held EDGE inside [s_a, s_b]."""
     s = _held(s, s_a, s_b)
@@ -261,51 +293,65 @@ def _inputs_at(s, s_a, s_b, u_n, u_np1, us):
 # --------------------------------------------------------------------------------------------
 # the integrator
 # --------------------------------------------------------------------------------------------
-@njit(cache=True, error_model="numpy")
-def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
-    """:func:`stiff_advance` that also adds to ``stats`` (int64, >= 6 entries): accepted steps,
-    rejected steps, RHS evaluations, Jacobians, RK4 fallbacks, sub-intervals (LV splits + 1).
+@njit(cache=True)
+def stiff_work(n_y, n_u, net):
+    """Work arrays of :func:`stiff_advance_into` for a state of ``n_y`` entries and ``n_u``
+    inputs on the network ``net``, with what depends on the network's structure only (the
+    colouring of the volumes, each link's volume ports in ascending order): allocated once
+    by a caller that integrates many macro steps. Entry 0 receives the state at the end of a
+    macro step, entry 1 the link flows there [kg/s]; the last entry takes the counts of a
+    caller that keeps none (:func:`stiff_advance_stats`'s ``stats``)."""
+    vol_i, bnd_f, link_i, tab_n = net[0], net[4], net[5], net[9]
+    nv = vol_i.shape[0]
+    nl = link_i.shape[0]
+    nn = nv + bnd_f.shape[0]
+    ns = _A.shape[0]
+    colour, n_col = _colour_volumes(link_i, nv)
+    ports = np.full((nl, 3), -1, np.int64)
+    for l in range(nl):
+        m = 0
+        for p in range(1, 4):
+            j = link_i[l, p]
+            if 0 <= j < nv:
+                k = m  # insertion, ascending
+                while k > 0 and ports[l, k - 1] > j:
+                    ports[l, k] = ports[l, k - 1]
+                    k -= 1
+                ports[l, k] = j
+                m += 1
+    cap = _breakpoint_capacity(link_i, tab_n)
+    arrays = (np.empty(n_y), np.empty(nl), np.empty(n_y), np.empty(n_y), np.empty(n_y),
+              np.empty(n_y), np.empty(n_y), np.empty(n_y), np.empty(n_y))
+    mats = (np.empty((ns, n_y)), np.zeros((n_y, nv)), np.zeros((nl, nv)), np.empty((nv, nv)))
+    link = (np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nn), np.empty(nn))
+    small = (np.empty(n_u), np.empty(n_u), np.empty(nv), np.empty(nv, np.int64), np.empty(cap),
+             np.empty(cap))
+    return (arrays, mats, link, small, colour, n_col, ports, rhs_work(n_y, net),
+            np.zeros(6, np.int64))
 
-    Returns (y_new, q_end [kg/s], accepted steps, h_last [s])."""
-    vol_i, bnd_f, link_i, link_f, tab_x, tab_n = net[0], net[4], net[5], net[6], net[7], net[9]
+
+@njit(cache=True, error_model="numpy")
+def stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w):
+    """:func:`stiff_advance_stats` with the work arrays of :func:`stiff_work` (``w``): the
+    state at the end goes to ``w[0][0]``, the link flows there to ``w[0][1]`` [kg/s]; returns
+    (accepted steps, h_last [s]). The same operations as the allocating form, to the bit."""
+    (yc, q_end, yn, ys, yp, F, F0, ft, col), (K, Jm, dqdm, G), (dq, q0, qp, P, T), (
+        us, ut, dm, piv, cand, bps), colour, n_col, ports, work, _ = w
+    vol_i, link_i, link_f, tab_x, tab_n = net[0], net[5], net[6], net[7], net[9]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
     n_y = y.shape[0]
-    nn = nv + bnd_f.shape[0]
-    nu = u_n.shape[0]
     ns = _A.shape[0]
-    colour, n_col = _colour_volumes(link_i, nv)
-    bps = _breakpoints(u_n, u_np1, link_i, link_f, tab_x, tab_n)
-    stats[5] += bps.shape[0] - 1
-    # work arrays
-    yc = y.copy()
-    yn = np.empty(n_y)
-    ys = np.empty(n_y)
-    yp = np.empty(n_y)
-    F = np.empty(n_y)
-    F0 = np.empty(n_y)
-    ft = np.empty(n_y)
-    col = np.empty(n_y)
-    K = np.empty((ns, n_y))
-    Jm = np.empty((n_y, nv))  # columns d(dy/dt)/dm_j of all state rows
-    dqdm = np.zeros((nl, nv))
-    dq = np.empty(nl)
-    q0 = np.empty(nl)
-    qp = np.empty(nl)
-    P = np.empty(nn)
-    T = np.empty(nn)
-    work = rhs_work(n_y, net)  # network_rhs would allocate these at every call
-    us = np.empty(nu)
-    ut = np.empty(nu)
-    G = np.empty((nv, nv))
-    piv = np.empty(nv, np.int64)
-    dm = np.empty(nv)
+    n_bp = _breakpoints_into(u_n, u_np1, link_i, link_f, tab_x, tab_n, cand, bps)
+    stats[5] += n_bp - 1
+    for i in range(n_y):
+        yc[i] = y[i]
     sqrt_eps = math.sqrt(2.220446049250313e-16)
     h = h0 if h0 > 0.0 else H_FALLBACK
     h = min(h, H)
     n_acc = 0
     n_rej = 0
-    for ib in range(bps.shape[0] - 1):
+    for ib in range(n_bp - 1):
         s_a = bps[ib]
         s_b = bps[ib + 1]
         t = s_a * H
@@ -336,10 +382,8 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                 for j in range(nv):
                     dm[j] = sqrt_eps * max(abs(yc[j]), 1e-6)
                 for c in range(n_col):
-                    yp[:] = yc
-                    for j in range(nv):
-                        if colour[j] == c:
-                            yp[j] += dm[j]
+                    for j in range(nv):  # the right-hand side reads the volume masses only
+                        yp[j] = yc[j] + dm[j] if colour[j] == c else yc[j]
                     network_rhs_into(yp, us, net, F, qp, P, T, work)
                     for l in range(nl):
                         for p in range(1, 4):
@@ -388,7 +432,7 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                         for i in range(n_y):
                             F[i] = F0[i]
                     elif _NEWF[st]:
-                        for i in range(n_y):
+                        for i in range(nv):  # stage masses (the RHS reads no accumulator)
                             acc = yc[i]
                             for k in range(st):
                                 acc += _A[st, k] * K[k, i]
@@ -401,13 +445,17 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                         for k in range(st):
                             acc += _C[st, k] / h_try * K[k, i]
                         K[st, i] = acc
-                    # block solve: G K_m = R_m, then K_a = h gamma (R_a + J_am K_m)
-                    lu_solve(G, piv, K[st], K[st])
-                    for i in range(nv, n_y):
-                        acc = K[st, i]
-                        for j in range(nv):
-                            acc += Jm[i, j] * K[st, j]
-                        K[st, i] = hg * acc
+                    # block solve: G K_m = R_m, then K_a = h gamma (R_a + J_am K_m); row
+                    # nv + l or nv + nl + l of J_am is zero outside link l's volume ports
+                    lu_solve_row(G, piv, K, st)
+                    for l in range(nl):
+                        for i in (nv + l, nv + nl + l):
+                            acc = K[st, i]
+                            for p in range(3):
+                                j = ports[l, p]
+                                if j >= 0:
+                                    acc += Jm[i, j] * K[st, j]
+                            K[st, i] = hg * acc
                 # new state and error estimate on the volume masses
                 err2 = 0.0
                 bad = False
@@ -434,7 +482,8 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                 if clipped and fac >= 1.0:
                     h_new = max(h_new, h)
                 t = t_b if clipped else t + h_try
-                yc[:] = yn
+                for i in range(n_y):
+                    yc[i] = yn[i]
                 n_acc += 1
                 fresh = True
                 h = min(h_new, H)
@@ -446,10 +495,20 @@ def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
                     h = 0.5 * h_try
     stats[0] += n_acc
     stats[1] += n_rej
-    q_end = np.empty(nl)
     network_rhs_into(yc, u_np1, net, F, q_end, P, T, work)
     stats[2] += 1
-    return yc, q_end, n_acc, h
+    return n_acc, h
+
+
+@njit(cache=True, error_model="numpy")
+def stiff_advance_stats(y, H, u_n, u_np1, net, rtol, atol, h0, stats):
+    """:func:`stiff_advance` that also adds to ``stats`` (int64, >= 6 entries): accepted steps,
+    rejected steps, RHS evaluations, Jacobians, RK4 fallbacks, sub-intervals (LV splits + 1).
+
+    Returns (y_new, q_end [kg/s], accepted steps, h_last [s])."""
+    w = stiff_work(y.shape[0], u_n.shape[0], net)
+    n_acc, h = stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w)
+    return w[0][0], w[0][1], n_acc, h
 
 
 @njit(cache=True, error_model="numpy")

@@ -19,7 +19,9 @@ from solver.pneumatics.network_stiff import (
     _colour_volumes,
     _incidence,
     stiff_advance,
+    stiff_advance_into,
     stiff_advance_stats,
+    stiff_work,
 )
 
 DATA = Path(__file__).resolve().parent / "data" / "rk4_reference_emu.npz"
@@ -103,6 +105,29 @@ def test_volume_colouring_separates_the_ports_of_every_link(emu):
     for ports in emu.arrays[5][:, 1:4]:
         vols = [int(p) for p in ports if 0 <= p < nv]
         assert len({int(colour[p]) for p in vols}) == len(vols)
+
+
+def test_reused_work_arrays_give_the_allocating_integrator_to_the_bit(ref, emu):
+    # the compiled march keeps one set of work arrays for all its macro steps: nothing may
+    # carry over from one step to the next, so the replayed history (LV supply and exhaust,
+    # both DPVs), integrated twice over in alternating order with one work set, must equal
+    # the integrator that allocates afresh at every call, to the bit
+    Y, Q, _ = _replay(emu, ref["t"], ref["U"], ref["y0"])
+    t, U = ref["t"], ref["U"]
+    w = stiff_work(len(ref["y0"]), U.shape[1], emu.arrays)
+    stats = np.zeros(6, np.int64)
+    order = list(range(0, len(t) - 1, 2)) + list(range(1, len(t) - 1, 2))
+    h_in = np.empty(len(t))  # the h0 of each step in the replay: the h_last of the one before
+    y, h = np.asarray(ref["y0"], float), 0.0
+    for k in range(len(t) - 1):
+        h_in[k] = h
+        y, _, _, h = stiff_advance(y, t[k + 1] - t[k], U[k], U[k + 1], emu.arrays, RTOL, ATOL, h)
+    for k in order:
+        stiff_advance_into(Y[k].copy(), t[k + 1] - t[k], U[k], U[k + 1], emu.arrays, RTOL, ATOL,
+                           h_in[k], stats, w)
+        assert np.array_equal(w[0][0], Y[k + 1]), k
+        assert np.array_equal(w[0][1], Q[k + 1]), k
+    assert stats[3] > len(t)  # Jacobians were formed again and again in the same arrays
 
 
 def test_mass_bookkeeping_is_exact(ref, emu):
