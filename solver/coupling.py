@@ -51,7 +51,10 @@ from .pneumatics.network_kernel import (
     node_states_into,
     rhs_work,
 )
-from .vehicle.kinematics import suspension_kinematics
+from .vehicle.kinematics import (
+    kinematics_work,
+    suspension_kinematics_into,
+)
 
 
 @njit(cache=True, error_model="numpy")
@@ -86,11 +89,11 @@ def _linearised_kernel(y, u, net, n_nodes, iu_d, node_a, P_at, sp_i, sp_f, v_x, 
                      F, k, air_side_work(y.shape[0], n_nodes, net))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _linearised_into(y, u, net, iu_d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa, V_add,
                      F, k, xw):
     """:func:`_linearised_kernel` with the work arrays ``xw`` of :func:`exchange_work`."""
-    P, T, d, _, _, _, _, work = xw
+    P, T, d, _, _, _, _, work, _ = xw
     node_states_into(y, u, net, P, T, work)
     for j in range(4):
         d[j] = u[iu_d[j]]
@@ -105,10 +108,11 @@ def air_side_work(n_y, n_nodes, net):
     """Work arrays of the air side of one exchange (:func:`_linearised_into`,
     :func:`_flow_change_into`, :func:`_inputs_into`): node P [Pa], T [K], four spring
     deflections and lever angles, a state rate and two sets of link flows, and the
-    right-hand side's own (:func:`~solver.pneumatics.network_kernel.rhs_work`)."""
+    right-hand side's own (:func:`~solver.pneumatics.network_kernel.rhs_work`) and the
+    suspension kinematics' (:func:`~solver.vehicle.kinematics.kinematics_work`)."""
     nl = net[5].shape[0]
     return (np.empty(n_nodes), np.empty(n_nodes), np.empty(4), np.empty(4), np.empty(n_y),
-            np.empty(nl), np.empty(nl), rhs_work(n_y, net))
+            np.empty(nl), np.empty(nl), rhs_work(n_y, net), kinematics_work())
 
 
 @njit(cache=True, error_model="numpy")
@@ -118,14 +122,15 @@ def _inputs_kernel(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, 
     state q in frames O, A: the values of :meth:`AirVehicleCoupling.inputs` (dz_new < 0: no
     dead-zone override; vent_j < 0: no vented spring, else that LV (0..3) at theta_vent)."""
     _inputs_into(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent, u,
-                 np.empty(4), np.empty(4))
+                 np.empty(4), np.empty(4), kinematics_work())
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _inputs_into(q, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent, u,
-                 d, th):
-    """:func:`_inputs_kernel` with work arrays d, th (4 each) for the deflections and angles."""
-    suspension_kinematics(q, O, A, body, sg, lg, d, th)
+                 d, th, kw):
+    """:func:`_inputs_kernel` with work arrays d, th (4 each) for the deflections and angles
+    and kw (:func:`~solver.vehicle.kinematics.kinematics_work`)."""
+    suspension_kinematics_into(q, O, A, body, sg, lg, d, th, kw)
     for i in range(u.shape[0]):
         u[i] = 0.0
     for j in range(4):
@@ -145,10 +150,10 @@ def _flow_change_kernel(y, u_a, u_b, net, n_nodes):
     return _flow_change_into(y, u_a, u_b, net, air_side_work(y.shape[0], n_nodes, net))
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _flow_change_into(y, u_a, u_b, net, xw):
     """:func:`_flow_change_kernel` with the work arrays ``xw`` of :func:`exchange_work`."""
-    P, T, _, _, dy, qa, qb, work = xw
+    P, T, _, _, dy, qa, qb, work, _ = xw
     network_rhs_into(y, u_a, net, dy, qa, P, T, work)
     network_rhs_into(y, u_b, net, dy, qb, P, T, work)
     m = 0.0

@@ -37,7 +37,7 @@ import numpy as np
 from numba import njit
 
 from .coupling import _flow_change_into, _inputs_into, _linearised_into, air_side_work
-from .pneumatics.network_kernel import rk4_advance
+from .pneumatics.network_kernel import rk4_advance_into
 from .pneumatics.network_stiff import stiff_advance_into, stiff_work
 from .track_kernel import body_frames, speed_at, step_zone
 from .vehicle.kinematics import body_poses, suspension_kinematics
@@ -80,7 +80,7 @@ def rate_weight(alpha, bdf2, h, h_1):
     return w / (1.0 + w)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
                   ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f, tol_x,
                   max_step, natural, q_new, qd, info5, start, vw, q_pred, qdn):
@@ -92,8 +92,10 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
         q_pred[i] = q0[i] + h_v * qd0[i] if start.shape[0] == 0 else start[i]
         qdn[i] = alpha * qd0[i]
     ih = 0.5 * (1.0 + alpha) / h_v
-    q_new[:] = q_pred
-    info5[:] = 0.0
+    for i in range(q0.shape[0]):  # (loops: array-to-array copies need reference counting)
+        q_new[i] = q_pred[i]
+    for i in range(info5.shape[0]):
+        info5[i] = 0.0
     stale = state[0] == 1
     newton_core(q_new, q0, qdn, ih, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k, ctab,
                 r0, creep_law, mu, G, 0.0, 0.0, fd_step, J, LU, piv, state, tol_f, tol_x,
@@ -101,7 +103,8 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
     if info5[0] != 1.0 and stale and natural:
         nj = info5[2]
         state[0] = 0
-        q_new[:] = q_pred
+        for i in range(q0.shape[0]):
+            q_new[i] = q_pred[i]
         newton_core(q_new, q0, qdn, ih, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k,
                     ctab, r0, creep_law, mu, G, 0.0, 0.0, fd_step, J, LU, piv, state, tol_f,
                     tol_x, max_step, 40, 0.25, True, info5, vw[0], vw[1], vw[2])
@@ -110,21 +113,26 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
         return False
     for i in range(q0.shape[0]):
         qd[i] = (1.0 + alpha) * (q_new[i] - q0[i]) / h_v - alpha * qd0[i]
-    qd[19::5] = 0.0
+    for j in range(4):
+        qd[19 + 5 * j] = 0.0
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw):
-    """Air state at the step end: RK4 in n_sub steps, or (stiff) the adaptive Rosenbrock
-    integrator from first step h0 [s] with its work arrays ``aw``
-    (:func:`solver.pneumatics.network_stiff.stiff_work`; the state returned is one of them);
-    and the integrator's last step [s] (0 for RK4)."""
+    """Air state at the step end into ``aw[0][0]`` (``aw``: the work arrays of
+    :func:`solver.pneumatics.network_stiff.stiff_work`): RK4 in n_sub steps, or (stiff) the
+    adaptive Rosenbrock integrator from first step h0 [s]; returns the integrator's last step
+    [s] (0 for RK4). It returns no array, so a caller compiled without reference counting
+    takes none it would have to release."""
     if stiff:
         _, h_last = stiff_advance_into(y, H, u, u_star, net, rtol, atol, h0, aw[8], aw)
-        return aw[0][0], h_last
-    y_n, _ = rk4_advance(y, H, n_sub, u, u_star, net)
-    return y_n, 0.0
+        return h_last
+    y_n = aw[0][0]
+    for i in range(y.shape[0]):
+        y_n[i] = y[i]
+    rk4_advance_into(y_n, H, n_sub, u, u_star, net, aw[0][1], aw[9])
+    return 0.0
 
 
 @njit(cache=True)
@@ -140,7 +148,7 @@ def exchange_work(n_y, n_in, n_nodes, net):
     return air_side_work(n_y, n_nodes, net), xk
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v, alpha,
                     slope, O, A, kappa, phi_t, V, body, el_i, el_f, arb, ctab, r0, creep_law, mu, G,
                     fd_step, J, LU, piv, state, tol_f, tol_x, max_step, natural,
@@ -175,7 +183,8 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     its = 0
     jac = 0
 
-    y_star, h_air = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
+    h_air = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
+    y_star = aw[0][0]  # the air state at t_{n+1} of this pass (and of each redo below)
     _linearised_into(y_star, u_star, net, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y,
                      kappa_sp, V_add, F, k, xw)
     if not _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f,
@@ -186,7 +195,7 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     its += int(info5[1])
     jac += int(info5[2])
     _inputs_into(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j, theta_vent,
-                 u_new, xw[2], xw[3])
+                 u_new, xw[2], xw[3], xw[8])
     n = 0
     change = np.inf
     omega = 1.0
@@ -217,7 +226,7 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
         w_r = omega if controlled else 1.0
         for i in range(n_in):
             u_star[i] = u_star[i] + w_r * r[i]
-        y_star, _ = _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
+        _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
         _linearised_into(y_star, u_star, net, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x,
                          a_y, kappa_sp, V_add, F, k, xw)
         # a redo starts Newton from the previous iterate: with backward differences the old
@@ -239,7 +248,7 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
             q_out[i] = q_it[i]
             qd_out[i] = qd_try[i]
         _inputs_into(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j,
-                     theta_vent, u_new, xw[2], xw[3])
+                     theta_vent, u_new, xw[2], xw[3], xw[8])
         n += 1
     # the stepper's diagnostics of the last solve (q_dot = qd_out, its forces F, k)
     for i in range(NQ):
@@ -251,9 +260,12 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     if slope:
         for i in range(NQ):
             qd_out[i] = (q_out[i] - q0[i]) / h_v
-        qd_out[19::5] = 0.0
-    y_out[:] = y_star
-    u_out[:] = u_new
+        for j in range(4):
+            qd_out[19 + 5 * j] = 0.0
+    for i in range(y_out.shape[0]):
+        y_out[i] = y_star[i]
+    for i in range(u_out.shape[0]):
+        u_out[i] = u_new[i]
     info[0] = CONVERGED
     info[1] = its
     info[2] = n
@@ -420,7 +432,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         t_n = t + h_v
         vent_j = vent[0] if vent[0] >= 0 and t_n >= vent[1] - 1e-12 else -1
         _inputs_into(q_star, O, A, body, sg, lg, air[2], theta_0, dz_file, dz_new, vent_j,
-                     theta_vent, u_star, xw[2], xw[3])
+                     theta_vent, u_star, xw[2], xw[3], xw[8])
         H = t_n - t
         n_sub = max(1, int(math.ceil(H / h_a - 1e-9)))
         Jb[:] = J

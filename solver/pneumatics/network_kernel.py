@@ -66,7 +66,7 @@ from .power_table import table_power_c, table_row
 from .proportional_valve import spool_areas
 
 __all__ = ["link_flow", "network_rhs", "network_rhs_into", "node_states", "node_states_into",
-           "rhs_work", "rk4_advance"]
+           "rhs_work", "rk4_advance", "rk4_advance_into", "rk4_work"]
 
 #: link kind codes (column 0 of link_i)
 POWER_LAW, ISO6358, NOZZLE, LEVELLING_VALVE, DPV, MASS_SOURCE, COMPRESSOR, PROP_VALVE = range(8)
@@ -418,7 +418,7 @@ def node_states(m, u, net, P, T):
     _run_kernel(m[:nv].copy(), 0.0, 0, u, u, net, np.empty(0), np.empty(0), P, T, MODE_STATES)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def node_states_into(y, u, net, P, T, work):
     """:func:`node_states` from the state ``y`` (its volume masses [kg] first) with the work
     arrays of :func:`rhs_work` (the same bits, without the allocations)."""
@@ -483,6 +483,30 @@ def rk4_advance(y, H, n_sub, u_n, u_np1, net):
     _run_kernel(yc, H, n_sub, u_n, u_np1, net, np.empty(y.shape[0]), q, np.empty(nn),
                 np.empty(nn), MODE_ADVANCE)
     return yc, q
+
+
+@njit(cache=True, error_model="numpy")
+def rk4_work(n_y, net):
+    """Work arrays of :func:`rk4_advance_into` for a state of n_y entries: the state rate,
+    node P [Pa] and T [K], and :func:`_kernel`'s (input blocks of KB steps, the last row for
+    the values at the step end, as many rows as any n_sub needs)."""
+    nv, nl = net[0].shape[0], net[5].shape[0]
+    nn = nv + net[4].shape[0]
+    return (np.empty(n_y), np.empty(nn), np.empty(nn), np.empty((5, n_y)), np.empty(n_y),
+            np.empty(nn), np.empty((2, nv)), np.empty((2 * KB + 2, nv)),
+            np.empty((2 * KB + 2, 3 * nl)))
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def rk4_advance_into(yc, H, n_sub, u_n, u_np1, net, q, rw):
+    """:func:`rk4_advance` in place on ``yc`` [kg], the link flows at the end into ``q``
+    [kg/s], with the work arrays ``rw`` of :func:`rk4_work` (the same bits, without the
+    allocations: the kernel takes the row of the end values as the last row of its blocks)."""
+    dy, P, T, K, yt, rho, xs, VB, LB = rw
+    (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas, pw_r,
+     pw_c) = net
+    _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x,
+            tab_y, tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T, rho, xs, VB, LB, MODE_ADVANCE)
 
 
 @njit(cache=True, error_model="numpy")

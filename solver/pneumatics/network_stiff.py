@@ -83,7 +83,13 @@ import numpy as np
 from numba import njit
 
 from ..numerics.linalg import lu_factor, lu_solve_row
-from .network_kernel import LEVELLING_VALVE, network_rhs_into, rhs_work, rk4_advance
+from .network_kernel import (
+    LEVELLING_VALVE,
+    network_rhs_into,
+    rhs_work,
+    rk4_advance_into,
+    rk4_work,
+)
 
 __all__ = ["RTOL", "ATOL", "stiff_advance", "stiff_advance_into", "stiff_advance_stats",
            "stiff_work"]
@@ -299,8 +305,9 @@ def stiff_work(n_y, n_u, net):
     inputs on the network ``net``, with what depends on the network's structure only (the
     colouring of the volumes, each link's volume ports in ascending order): allocated once
     by a caller that integrates many macro steps. Entry 0 receives the state at the end of a
-    macro step, entry 1 the link flows there [kg/s]; the last entry takes the counts of a
-    caller that keeps none (:func:`stiff_advance_stats`'s ``stats``)."""
+    macro step, entry 1 the link flows there [kg/s]; entry 8 takes the counts of a caller
+    that keeps none (:func:`stiff_advance_stats`'s ``stats``), entry 9 is the RK4 fallback's
+    (:func:`~solver.pneumatics.network_kernel.rk4_work`)."""
     vol_i, bnd_f, link_i, tab_n = net[0], net[4], net[5], net[9]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
@@ -325,9 +332,9 @@ def stiff_work(n_y, n_u, net):
     mats = (np.empty((ns, n_y)), np.zeros((n_y, nv)), np.zeros((nl, nv)), np.empty((nv, nv)))
     link = (np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nn), np.empty(nn))
     small = (np.empty(n_u), np.empty(n_u), np.empty(nv), np.empty(nv, np.int64), np.empty(cap),
-             np.empty(cap))
+             np.empty(cap), np.empty(ns))
     return (arrays, mats, link, small, colour, n_col, ports, rhs_work(n_y, net),
-            np.zeros(6, np.int64))
+            np.zeros(6, np.int64), rk4_work(n_y, net))
 
 
 @njit(cache=True, error_model="numpy")
@@ -335,8 +342,8 @@ def stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w):
     """:func:`stiff_advance_stats` with the work arrays of :func:`stiff_work` (``w``): the
     state at the end goes to ``w[0][0]``, the link flows there to ``w[0][1]`` [kg/s]; returns
     (accepted steps, h_last [s]). The same operations as the allocating form, to the bit."""
-    (yc, q_end, yn, ys, yp, F, F0, ft, col), (K, Jm, dqdm, G), (dq, q0, qp, P, T), (
-        us, ut, dm, piv, cand, bps), colour, n_col, ports, work, _ = w
+    (yc, q_end, yn, ys, yp, F, F0, ft, _col), (K, Jm, dqdm, G), (dq, q0, qp, P, T), (
+        us, ut, dm, piv, cand, bps, ck), colour, n_col, ports, work, _, rk = w
     vol_i, link_i, link_f, tab_x, tab_n = net[0], net[5], net[6], net[7], net[9]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
@@ -369,8 +376,7 @@ def stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w):
                 _inputs_at(t / H, t / H, t / H, u_n, u_np1, us)
                 _inputs_at(s_b, s_b, s_b, u_n, u_np1, ut)
                 n_sub = max(1, int(math.ceil((t_b - t) / H_FALLBACK - 1e-9)))
-                yr, _ = rk4_advance(yc, t_b - t, n_sub, us, ut, net)
-                yc[:] = yr
+                rk4_advance_into(yc, t_b - t, n_sub, us, ut, net, qp, rk)
                 stats[2] += 4 * n_sub
                 stats[4] += 1
                 h = H_FALLBACK
@@ -390,12 +396,32 @@ def stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w):
                             j = link_i[l, p]
                             if 0 <= j < nv and colour[j] == c:
                                 dqdm[l, j] = (qp[l] - q0[l]) / dm[j]
-                for j in range(nv):
-                    for l in range(nl):
-                        dq[l] = dqdm[l, j]
-                    _incidence(dq, q0, us, link_i, nv, nl, col)
-                    for i in range(n_y):
-                        Jm[i, j] = col[i]
+                # Jm = the incidence map of dq/dm (as _incidence maps each column), formed
+                # link by link over the link's volume ports only (the other entries are 0)
+                for i in range(nv):
+                    for j in range(nv):
+                        Jm[i, j] = 0.0
+                for l in range(nl):
+                    a = link_i[l, 1]
+                    c3 = link_i[l, 3]
+                    if c3 >= 0:
+                        plus = us[link_i[l, 4]] > 0.0
+                        src, dst = (link_i[l, 2], a) if plus else (a, c3)
+                    else:
+                        plus = q0[l] >= 0.0
+                        src, dst = a, link_i[l, 2]
+                    for p in range(3):
+                        j = ports[l, p]
+                        if j < 0:
+                            continue
+                        g = dqdm[l, j]
+                        mag = -g if c3 >= 0 and not plus else g
+                        if src < nv:
+                            Jm[src, j] -= mag
+                        if dst < nv:
+                            Jm[dst, j] += mag
+                        Jm[nv + l, j] = g if plus else 0.0
+                        Jm[nv + nl + l, j] = 0.0 if plus else -g
                 dt = min(sqrt_eps * (s_b - s_a) * H, 0.5 * (t_b - t))
                 _inputs_at((t + dt) / H, s_a, s_b, u_n, u_np1, ut)
                 network_rhs_into(yc, ut, net, F, qp, P, T, work)
@@ -440,10 +466,13 @@ def stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w):
                         _inputs_at((t + _ALPHA[st] * h_try) / H, s_a, s_b, u_n, u_np1, us)
                         network_rhs_into(ys, us, net, F, qp, P, T, work)
                         stats[2] += 1
+                    hgs = h_try * _GAMMAS[st]
+                    for k in range(st):
+                        ck[k] = _C[st, k] / h_try
                     for i in range(n_y):
-                        acc = F[i] + h_try * _GAMMAS[st] * ft[i]
+                        acc = F[i] + hgs * ft[i]
                         for k in range(st):
-                            acc += _C[st, k] / h_try * K[k, i]
+                            acc += ck[k] * K[k, i]
                         K[st, i] = acc
                     # block solve: G K_m = R_m, then K_a = h gamma (R_a + J_am K_m); row
                     # nv + l or nv + nl + l of J_am is zero outside link l's volume ports

@@ -43,7 +43,8 @@ from numba import njit
 from .params import VehicleParams
 from .quasistatic import _rot_into as _rot
 
-__all__ = ["body_poses", "lever_geometry", "spring_geometry", "suspension_kinematics"]
+__all__ = ["body_poses", "kinematics_work", "lever_geometry", "spring_geometry",
+           "suspension_kinematics", "suspension_kinematics_into"]
 
 
 def spring_geometry(p: VehicleParams) -> np.ndarray:
@@ -97,12 +98,22 @@ def _pose(q, O, A, body, k, Rg, Ab, Arel):
 def suspension_kinematics(q, O, A, body, sg, lg, d_A, theta):
     """Fill d_A (4) [m] and theta (4) [rad] for state q (35,) in frames O (7, 3), A (7, 3, 3);
     body (7, 5) as in the residual; sg = spring_geometry(p), lg = lever_geometry(p)."""
-    Rc = np.empty(3)
-    Ac = np.empty((3, 3))
-    Rb = np.empty(3)
-    Abg = np.empty((3, 3))
-    Arel = np.empty((1, 3, 3))
-    D = np.empty(3)
+    suspension_kinematics_into(q, O, A, body, sg, lg, d_A, theta, kinematics_work())
+
+
+@njit(cache=True)
+def kinematics_work():
+    """Work arrays of :func:`suspension_kinematics_into`: carbody and body CoG (3) and axes
+    (3, 3), the rotation scratch (1, 3, 3) and the lever rod vector (3)."""
+    return (np.empty(3), np.empty((3, 3)), np.empty(3), np.empty((3, 3)), np.empty((1, 3, 3)),
+            np.empty(3))
+
+
+@njit(cache=True, _nrt=False)
+def suspension_kinematics_into(q, O, A, body, sg, lg, d_A, theta, kw):
+    """:func:`suspension_kinematics` with the work arrays ``kw`` of :func:`kinematics_work`
+    (the same bits, without the allocations)."""
+    Rc, Ac, Rb, Abg, Arel, D = kw
     _pose(q, O, A, body, 0, Rc, Ac, Arel)
     for j in range(4):
         kb = int(sg[j, 0])
