@@ -548,7 +548,7 @@ class CompiledMarch:
         self.newton = (stepper.tol_f, *run.newton_args, stepper.damping == "natural")
         self.air_method = (run.sc.solver.h_a, *run.air_method_args)
         self.V_const = math.nan if track._V_const is None else float(track._V_const)
-        self.backup = (np.empty((NQ, NQ)), np.empty((NQ, NQ)), np.empty(NQ, np.int64),
+        self.backup = (np.empty((NQ, NQ)), np.empty((NQ, NQ)), np.empty(4 * NQ, np.int64),
                        np.empty(1, np.int64))
         self.info = np.zeros(8)
         self.ctl = (run.sc.solver.step_tol, run.sc.solver.h_v_min)

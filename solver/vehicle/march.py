@@ -29,7 +29,7 @@ from ..numerics.newton import NewtonResult
 from ..variables import CHANNELS
 from .frames import BodyFrames, track_frames
 from .kinematics import body_poses, suspension_kinematics
-from .modified_newton import newton_kernel
+from .modified_newton import newton_kernel, newton_pivots
 from .quasistatic import (
     D_NP,
     D_Q,
@@ -126,7 +126,7 @@ class QuasiStaticStepper:
         if J0 is not None:
             self._J = np.array(J0, dtype=float)
             self._LU = self._J.copy()
-            self._piv = np.zeros(NQ, dtype=np.int64)
+            self._piv = newton_pivots()
             self._state = np.zeros(1, dtype=np.int64)
         self.alpha = float(alpha)
         self.tol_f = float(tol_f)
@@ -160,7 +160,7 @@ class QuasiStaticStepper:
         if self._J is None:
             self._J = np.empty((NQ, NQ))
             self._LU = np.empty((NQ, NQ))
-            self._piv = np.zeros(NQ, dtype=np.int64)
+            self._piv = newton_pivots()
             self._state = np.zeros(1, dtype=np.int64)
         info = np.zeros(5)
         args = m._args(frames, F_AS, k_AS)

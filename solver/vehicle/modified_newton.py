@@ -22,11 +22,21 @@ import math
 import numpy as np
 from numba import njit
 
-from ..numerics.linalg import lu_factor, lu_solve
-from .fd_jacobian import _copy2, jacobian_core, jacobian_work
+from ..numerics.linalg import copy_ordered, lu_factor_sky, lu_solve_sky, sky_pivots
+from .fd_jacobian import jacobian_core, jacobian_work
 from .quasistatic import NB, NDIAG, NQ, residual_core, residual_work
 
-__all__ = ["newton_core", "newton_kernel", "newton_work"]
+__all__ = ["ORDER", "newton_core", "newton_kernel", "newton_pivots", "newton_work"]
+
+#: the ordering of the unknowns in the Newton's factors (bodies: 0 carbody, 1-2 bogies, 3-6
+#: wheelsets, 5 unknowns each): each bogie after its two wheelsets, the carbody last, so the
+#: factors of the Jacobian stay almost as sparse as the Jacobian itself
+ORDER = np.concatenate([np.arange(5 * k, 5 * k + 5) for k in (3, 4, 1, 5, 6, 2, 0)])
+
+
+def newton_pivots() -> np.ndarray:
+    """The pivot array (4 NQ, int64) that :func:`newton_core` takes with its factors."""
+    return sky_pivots(ORDER)
 
 
 @njit(cache=True)
@@ -69,8 +79,9 @@ def newton_core(
 ):
     """Modified Newton on the residual, in place on q (compiled fast path of the stepper).
 
-    J, LU, piv: Jacobian, its factors and pivots, reused across calls while ``state[0]`` is 1
-    (set to 1 here after a factorisation; the caller sets 0 to force a new Jacobian).
+    J, LU, piv: Jacobian, its factors (in the ordering :data:`ORDER`) and pivots
+    (:func:`newton_pivots`), reused across calls while ``state[0]`` is 1 (set to 1 here after
+    a factorisation; the caller sets 0 to force a new Jacobian).
     Convergence: max |R| <= tol_f and max |dx_i| / tol_x_i <= 1. Steps longer than max_step
     are scaled down, failed steps halved. A step lam dx is accepted when (natural False) the
     Euclidean norm of R falls, or (natural True, Deuflhard's natural monotonicity test) the
@@ -93,10 +104,10 @@ def newton_core(
     if state[0] == 0:
         jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
                       F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, True, jw)
-        _copy2(LU, J)
+        copy_ordered(LU, J, piv)
         nj += 1
         fresh = True
-        if not lu_factor(LU, piv):
+        if not lu_factor_sky(LU, piv):
             info[0] = 0.0
             info[1] = 0.0
             info[2] = nj
@@ -109,7 +120,7 @@ def newton_core(
             for i in range(n):
                 dx[i] = db[i]
         else:
-            lu_solve(LU, piv, Rv, dx)
+            lu_solve_sky(LU, piv, Rv, dx)
         nr = 0.0
         n2 = 0.0
         worst = 0
@@ -146,7 +157,7 @@ def newton_core(
                           F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rn, diag, every,
                           every, w0, w1, w2, w3, w4, w5, w6, x0, x1, x2, x3, x4, x5)
             if natural:
-                lu_solve(LU, piv, Rn, db)
+                lu_solve_sky(LU, piv, Rn, db)
                 theta = _scaled_norm(db, max_step) / nd
                 ok = np.isfinite(theta) and theta < 1.0 - 0.25 * lam
                 slow = theta > refresh
@@ -172,10 +183,10 @@ def newton_core(
             jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
                           arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, True,
                           jw)
-            _copy2(LU, J)
+            copy_ordered(LU, J, piv)
             nj += 1
             fresh = True
-            if not lu_factor(LU, piv):
+            if not lu_factor_sky(LU, piv):
                 state[0] = 0
                 it_done = it
                 break
