@@ -94,6 +94,7 @@ __all__ = [
     "creep_force",
     "creep_force_kernel",
     "creepages",
+    "creepages_cs",
     "johnson_vermeulen",
     "kalker_linear",
     "law_code",
@@ -145,12 +146,22 @@ def creepages(side: int, V: float, kappa: float, r: float, r0: float, y_c: float
     (xi, eta, phi) : tuple of float
         Longitudinal [-], lateral [-] and spin [1/m] creepage.
     """
+    return creepages_cs(side, V, kappa, r, r0, y_c, math.cos(gamma), math.sin(gamma), y, y_dot,
+                        psi, psi_dot, omega_p, roll_dot)
+
+
+@njit(cache=True)
+def creepages_cs(side: int, V: float, kappa: float, r: float, r0: float, y_c: float,
+                 cos_g: float, sin_g: float, y: float, y_dot: float, psi: float,
+                 psi_dot: float, omega_p: float, roll_dot: float) -> tuple:
+    """:func:`creepages` from cos and sin of the contact angle (``cos_g``, ``sin_g`` [-]),
+    for a caller that has them already (the same bits)."""
     s = 1.0 if side == 0 else -1.0
     Omega = V / r0 + omega_p
     omega_z = V * kappa + psi_dot
     xi = (V * (1.0 - kappa * (y + y_c)) - psi_dot * y_c - Omega * r) / V
-    eta = (y_dot + r * roll_dot - V * psi) / (V * math.cos(gamma))
-    phi = (omega_z * math.cos(gamma) - s * Omega * math.sin(gamma)) / V
+    eta = (y_dot + r * roll_dot - V * psi) / (V * cos_g)
+    phi = (omega_z * cos_g - s * Omega * sin_g) / V
     return xi, eta, phi
 
 

@@ -81,7 +81,7 @@ PATCH_FIELDS = ("g", "gamma", "r", "y_c", "K_H", "alpha_a", "alpha_b", "c11", "c
                 "c33")
 #: layout of the last axis of the ``out`` array of :func:`contact_kernel`
 OUT_FIELDS = ("active", "delta", "N", "gamma", "r", "y_c", "a", "b", "c11", "c22", "c23", "c33",
-              "dN_ddelta_v", "dN_dy", "dN_droll")
+              "dN_ddelta_v", "dN_dy", "dN_droll", "cos_gamma", "sin_gamma")
 _P = {k: i for i, k in enumerate(PATCH_FIELDS)}
 _O = {k: i for i, k in enumerate(OUT_FIELDS)}
 
@@ -233,6 +233,8 @@ class ContactPatches:
     dN_ddelta_v: FloatArray
     dN_dy: FloatArray
     dN_droll: FloatArray
+    cos_gamma: FloatArray
+    sin_gamma: FloatArray
 
 
 # --------------------------------------------------------------------------- run time (compiled)
@@ -258,7 +260,8 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
         1 delta [m], 2 N [N], 3 gamma [rad], 4 r [m], 5 y_c [m], 6 a [m], 7 b [m], 8 c11,
         9 c22, 10 c23, 11 c33 [-], 12 dN/d(delta_v) [N/m], 13 dN/dy at fixed z and roll [N/m]
         (exact derivative of the interpolated N inside the grid cell), 14 dN/droll at fixed y
-        and z [N/rad]; all three 0 when inactive. dN/dz = -out[12].
+        and z [N/rad]; all three 0 when inactive. dN/dz = -out[12]. 15, 16 cos and sin of
+        gamma [-] (every patch: the callers' force directions need them too).
     """
     n = arrays.z_rigid.shape[0]
     u = (y - arrays.y0) / arrays.dy
@@ -296,6 +299,8 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
             out[side, p, 3] = gam
             out[side, p, 4] = r
             out[side, p, 5] = yc
+            out[side, p, 15] = cg
+            out[side, p, 16] = math.sin(gam)
             for k in range(4):
                 out[side, p, 8 + k] = ((1.0 - w) * P[i, side, p, 7 + k]
                                        + w * P[i + 1, side, p, 7 + k])

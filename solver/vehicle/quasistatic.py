@@ -86,7 +86,13 @@ import numpy as np
 from numba import njit
 
 from ..constants import g
-from ..contact import OUT_FIELDS, contact_kernel, creep_force_kernel, creepages, kalker_linear
+from ..contact import (
+    OUT_FIELDS,
+    contact_kernel,
+    creep_force_kernel,
+    creepages_cs,
+    kalker_linear,
+)
 
 __all__ = [
     "EQUATIONS",
@@ -129,6 +135,7 @@ NDIAG = 130
 CREEP_KALKER_LINEAR = -1  # unsaturated; codes >= 0 are those of solver.contact.CREEP_LAWS
 NF = len(OUT_FIELDS)
 F_ACTIVE, F_DELTA, F_N, F_GAMMA, F_R, F_YC, F_A, F_B, F_C11, F_C22, F_C23, F_C33 = range(12)
+F_COS, F_SIN = 15, 16  # cos, sin of gamma (OUT_FIELDS)
 
 
 @njit(cache=True, _nrt=False)
@@ -151,11 +158,16 @@ def _rot_into(roll, pitch, yaw, R, k):
 
 @njit(cache=True, _nrt=False)
 def _frame_transfer(A, ka, kb, f0, f1, f2, out):
-    """out = A_B^T A_A f: the vector f given in body A's frame, resolved in body B's frame."""
+    """out = A_B^T A_A f: the vector f given in body A's frame, resolved in body B's frame
+    (A_A f formed once, then resolved: the same operations in the same order per component)."""
+    v0 = A[ka, 0, 0] * f0 + A[ka, 0, 1] * f1 + A[ka, 0, 2] * f2
+    v1 = A[ka, 1, 0] * f0 + A[ka, 1, 1] * f1 + A[ka, 1, 2] * f2
+    v2 = A[ka, 2, 0] * f0 + A[ka, 2, 1] * f1 + A[ka, 2, 2] * f2
     for c in range(3):
         g = 0.0
-        for a in range(3):
-            g += A[kb, a, c] * (A[ka, a, 0] * f0 + A[ka, a, 1] * f1 + A[ka, a, 2] * f2)
+        g += A[kb, 0, c] * v0
+        g += A[kb, 1, c] * v1
+        g += A[kb, 2, c] * v2
         out[c] = g
 
 
@@ -234,9 +246,10 @@ def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip,
             N = out[s, p, F_N]
             r = out[s, p, F_R]
             yc = out[s, p, F_YC]
-            sgam, cgam = math.sin(gam), math.cos(gam)
+            sgam, cgam = out[s, p, F_SIN], out[s, p, F_COS]  # contact_kernel's, of gam
             ny = -sgam if s == 0 else sgam
-            xi, eta, sp = creepages(s, Vr, kappa, r, r0, yc, gam, y, yd, ya, yad, dw, rod)
+            xi, eta, sp = creepages_cs(s, Vr, kappa, r, r0, yc, cgam, sgam, y, yd, ya, yad, dw,
+                                       rod)
             wy = yd + r * rod
             wz = zd + yc * rod
             if slip > 0.0:
@@ -415,7 +428,7 @@ def residual_kernel(
                   ctab, r0, creep_law, mu, G, slip, c_n, R, diag, fresh, fresh,
                   np.empty((NB, 3, 3)),
                   np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
-                  np.empty((NB, 2)), np.empty((el_i.shape[0], NEI)),
+                  np.full((NB, 6), np.nan), np.empty((el_i.shape[0], NEI)),
                   np.empty((4, 2, 2, NCI)), np.empty(NQ), np.empty((NB, 3)), np.empty((NB, 3)),
                   np.empty(4), np.empty(3), np.empty((2, 2, NF)))
 
@@ -464,10 +477,19 @@ def residual_core(
                     Ab[k, a, b] = A[k, a, 0] * Arel[k, 0, b] + A[k, a, 1] * Arel[k, 1, b] + A[
                         k, a, 2] * Arel[k, 2, b]
             m = body[k, 0]
-            ck, sk = math.cos(phi_t[k]), math.sin(phi_t[k])
-            ac = V * V * kappa[k]
-            Fg[k, 0] = m * (g * sk - ac * ck)
-            Fg[k, 1] = m * (-g * ck - ac * sk)
+            # gravity and centripetal load in the frame: a function of m, phi_t, kappa and V
+            # only (Fg[k, 2:6] the values it was formed with; NaN at first), formed again
+            # only where they changed (they are constant within a step)
+            if not (Fg[k, 2] == m and Fg[k, 3] == phi_t[k] and Fg[k, 4] == kappa[k]
+                    and Fg[k, 5] == V):
+                ck, sk = math.cos(phi_t[k]), math.sin(phi_t[k])
+                ac = V * V * kappa[k]
+                Fg[k, 0] = m * (g * sk - ac * ck)
+                Fg[k, 1] = m * (-g * ck - ac * sk)
+                Fg[k, 2] = m
+                Fg[k, 3] = phi_t[k]
+                Fg[k, 4] = kappa[k]
+                Fg[k, 5] = V
         if need[k]:
             F[k, 1] += Fg[k, 0]
             F[k, 2] += Fg[k, 1]
@@ -545,5 +567,5 @@ def residual_work(ne):
     EI, CI) and the scratch (qd, F, M, axle, fB, out), for a caller that evaluates the residual
     repeatedly; ne: number of suspension elements."""
     return (np.empty((NB, 3, 3)), np.empty((NB, 3, 3)), np.empty((NB, 3)), np.empty((NB, 5)),
-            np.empty((NB, 2)), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)), np.empty(NQ),
+            np.full((NB, 6), np.nan), np.empty((ne, NEI)), np.empty((4, 2, 2, NCI)), np.empty(NQ),
             np.empty((NB, 3)), np.empty((NB, 3)), np.empty(4), np.empty(3), np.empty((2, 2, NF)))
