@@ -369,6 +369,41 @@ DONE = 2  # march_block: the end of the track is reached
 BLOCK_END = 3  # march_block: n_max steps taken
 
 
+@njit(cache=True, _nrt=False)
+def _copy_vec(dst, src):
+    """dst[:] = src (1-D), element by element: numba's slice assignment checks the shapes
+    with a message it formats at every call."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(cache=True, _nrt=False)
+def _copy_row(dst, r, src):
+    """dst[r, :] = src, element by element (see :func:`_copy_vec`)."""
+    for i in range(src.shape[0]):
+        dst[r, i] = src[i]
+
+
+@njit(cache=True, _nrt=False)
+def _copy_into(A, B, C, D):
+    """A[:] = B and C[:] = D (2-D of one shape each), element by element."""
+    for i in range(B.shape[0]):
+        for j in range(B.shape[1]):
+            A[i, j] = B[i, j]
+    for i in range(D.shape[0]):
+        for j in range(D.shape[1]):
+            C[i, j] = D[i, j]
+
+
+@njit(cache=True, _nrt=False)
+def _copy_ints(a, b, c, d):
+    """a[:] = b and c[:] = d (1-D integer arrays), element by element."""
+    for i in range(b.shape[0]):
+        a[i] = b[i]
+    for i in range(d.shape[0]):
+        c[i] = d[i]
+
+
 @njit(cache=True)
 def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp, V_const,
                 st, q, q_prev, q_prev2, qd, y, u, rates, veh, newton, J, LU, piv, state, Jb,
@@ -435,10 +470,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
                      theta_vent, u_star, xw[2], xw[3], xw[8])
         H = t_n - t
         n_sub = max(1, int(math.ceil(H / h_a - 1e-9)))
-        Jb[:] = J
-        LUb[:] = LU
-        pivb[:] = piv
-        stateb[:] = state
+        _copy_into(Jb, J, LUb, LU)
+        _copy_ints(pivb, piv, stateb, state)
         alpha = rate_weight(rates[0], rates[1], h_v, st[2])
         exchange_kernel(y, H, n_sub, stiff, rtol, atol, info[5], u, u_star, q, qd, h_v, alpha,
                         rates[1], O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
@@ -449,10 +482,8 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
             retake, st[4] = judge_step(q_out, q, q_prev, h_v, st[2], q_prev2, st[3], alpha,
                                        rates[1], ctl[0], level, ctl[1])
         if ix[0] != CONVERGED or retake:
-            J[:] = Jb
-            LU[:] = LUb
-            piv[:] = pivb
-            state[:] = stateb
+            _copy_into(J, Jb, LU, LUb)
+            _copy_ints(piv, pivb, state, stateb)
         if ix[0] != CONVERGED:
             info[1] = FALLBACK
             return
@@ -467,13 +498,13 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         info[4] = max(info[4], ix[3])
         info[5] = ix[4]
         info[7] += ix[5]
-        q_prev2[:] = q_prev
+        _copy_vec(q_prev2, q_prev)
         st[3] = st[2]
-        q_prev[:] = q
-        q[:] = q_out
-        qd[:] = qd_out
-        y[:] = y_out
-        u[:] = u_out
+        _copy_vec(q_prev, q)
+        _copy_vec(q, q_out)
+        _copy_vec(qd, qd_out)
+        _copy_vec(y, y_out)
+        _copy_vec(u, u_out)
         st[0] = t + h_v
         st[1] = s_n
         st[2] = h_v
@@ -484,14 +515,14 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         rows[0][r, 2] = Vb
         rows[0][r, 3] = kap[0]
         rows[0][r, 4] = phi[0]
-        rows[1][r] = q
-        rows[2][r] = diag
+        _copy_row(rows[1], r, q)
+        _copy_row(rows[2], r, diag)
         suspension_kinematics(q, O, A, body, sg, lg, dA, th)
-        rows[3][r] = dA
+        _copy_row(rows[3], r, dA)
         for j in range(4):
             rows[4][r, j] = th[j] + theta_0[j]
-        rows[5][r] = y
-        rows[6][r] = u
+        _copy_row(rows[5], r, y)
+        _copy_row(rows[6], r, u)
         body_poses(q, O, A, body, rows[7][r], rows[8][r])
         info[0] += 1
         n_done += 1
