@@ -130,7 +130,10 @@ def air_network(vehicle: str, kappa: float | None = None, lv_flow_scale: float =
 def _pose_channels(Rg: np.ndarray, Ab: np.ndarray) -> dict[str, np.ndarray]:
     """Pose channels from CoG positions (n, 7, 3) [m] and rotation matrices (n, 7, 3, 3)."""
     n = Rg.shape[0]
-    quat = Rotation.from_matrix(Ab.reshape(-1, 3, 3)).as_quat().reshape(n, 7, 4)  # xyzw
+    # Ab are products of exact rotations (orthonormal to rounding, det 1): scipy's
+    # orthogonalisation of arbitrary input is skipped (a 16th of the time, the same quaternions)
+    quat = Rotation.from_matrix(Ab.reshape(-1, 3, 3), assume_valid=True).as_quat().reshape(
+        n, 7, 4)  # xyzw
     out: dict[str, np.ndarray] = {}
     for k, b in enumerate(BODIES):
         for a, axis in enumerate("xyz"):
