@@ -177,28 +177,29 @@ def lu_factor_sky(LU, piv):
 
 
 @njit(cache=True, _nrt=False)
-def lu_solve_sky(LU, piv, b, x):
+def lu_solve_sky(LU, piv, b, x, w):
     """Solve J x = b with the factors of :func:`lu_factor_sky` of J in the ordering of
-    ``piv`` (``x`` may be ``b`` itself); b and x in the unknowns' own order."""
+    ``piv`` (``x`` may be ``b`` itself); b and x in the unknowns' own order, ``w`` (n) work
+    space for the solution in the factors' order."""
     n = LU.shape[0]
     o = 3 * n
     for i in range(n):
-        x[i] = b[i]
+        w[i] = b[piv[o + i]]
     for k in range(n):
         p = piv[k]
         if p != k:
-            a = piv[o + k]
-            c = piv[o + p]
-            tmp = x[a]
-            x[a] = x[c]
-            x[c] = tmp
+            tmp = w[k]
+            w[k] = w[p]
+            w[p] = tmp
     for i in range(n):
-        s = x[piv[o + i]]
+        s = w[i]
         for c in range(piv[n + i], i):
-            s -= LU[i, c] * x[piv[o + c]]
-        x[piv[o + i]] = s
+            s -= LU[i, c] * w[c]
+        w[i] = s
     for i in range(n - 1, -1, -1):
-        s = x[piv[o + i]]
+        s = w[i]
         for c in range(i + 1, piv[2 * n + i] + 1):
-            s -= LU[i, c] * x[piv[o + c]]
-        x[piv[o + i]] = s / LU[i, i]
+            s -= LU[i, c] * w[c]
+        w[i] = s / LU[i, i]
+    for i in range(n):
+        x[piv[o + i]] = w[i]

@@ -52,10 +52,10 @@ def _scaled_norm(v, scale):
 def newton_work(ne):
     """Work arrays of :func:`newton_core` for a vehicle of ne suspension elements: its own
     (R, trial R, correction, simplified correction, trial state, diagnostics, the all-bodies
-    mask), :func:`residual_work`'s and :func:`jacobian_work`'s."""
+    mask, the linear solve's work space), :func:`residual_work`'s and :func:`jacobian_work`'s."""
     n = NQ
     return ((np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty(NDIAG),
-             np.ones(NB, dtype=np.bool_)), residual_work(ne), jacobian_work(ne))
+             np.ones(NB, dtype=np.bool_), np.empty(n)), residual_work(ne), jacobian_work(ne))
 
 
 @njit(cache=True)
@@ -94,7 +94,7 @@ def newton_core(
     see :mod:`solver.vehicle.quasistatic`).
     """
     n = q.size
-    Rv, Rn, dx, db, qn_, diag, every = nw
+    Rv, Rn, dx, db, qn_, diag, every, ws = nw
     w0, w1, w2, w3, w4, w5, w6, x0, x1, x2, x3, x4, x5 = rw
     nj = 0
     residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS, k_AS,
@@ -120,7 +120,7 @@ def newton_core(
             for i in range(n):
                 dx[i] = db[i]
         else:
-            lu_solve_sky(LU, piv, Rv, dx)
+            lu_solve_sky(LU, piv, Rv, dx, ws)
         nr = 0.0
         n2 = 0.0
         worst = 0
@@ -157,7 +157,7 @@ def newton_core(
                           F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rn, diag, every,
                           every, w0, w1, w2, w3, w4, w5, w6, x0, x1, x2, x3, x4, x5)
             if natural:
-                lu_solve_sky(LU, piv, Rn, db)
+                lu_solve_sky(LU, piv, Rn, db, ws)
                 theta = _scaled_norm(db, max_step) / nd
                 ok = np.isfinite(theta) and theta < 1.0 - 0.25 * lam
                 slow = theta > refresh

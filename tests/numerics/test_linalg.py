@@ -36,7 +36,7 @@ def _solve_sky(J, b, piv):
     copy_ordered(LU, J, piv)
     assert lu_factor_sky(LU, piv)
     x = np.empty_like(b)
-    lu_solve_sky(LU, piv, b, x)
+    lu_solve_sky(LU, piv, b, x, np.empty_like(b))
     return x, LU
 
 
@@ -58,7 +58,7 @@ def test_ordered_sparse_lu_solves_the_vehicle_structure_like_lapack():
         piv = newton_pivots()
         copy_ordered(LU2, J, piv)
         lu_factor_sky(LU2, piv)
-        lu_solve_sky(LU2, piv, y, y)
+        lu_solve_sky(LU2, piv, y, y, np.empty_like(y))
         assert np.array_equal(y, x)
     # the ordering keeps the factors nearly as sparse as J: nothing outside the row spans
     piv = newton_pivots()
