@@ -92,7 +92,7 @@ def _linearised_kernel(y, u, net, n_nodes, iu_d, node_a, P_at, sp_i, sp_f, v_x, 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _linearised_into(y, u, net, iu_d, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y, kappa, V_add,
                      F, k, xw):
-    """:func:`_linearised_kernel` with the work arrays ``xw`` of :func:`exchange_work`."""
+    """:func:`_linearised_kernel` with the work arrays ``xw`` of :func:`air_side_work`."""
     P, T, d, _, _, _, _, work, _ = xw
     node_states_into(y, u, net, P, T, work)
     for j in range(4):
@@ -152,7 +152,7 @@ def _flow_change_kernel(y, u_a, u_b, net, n_nodes):
 
 @njit(cache=True, error_model="numpy", _nrt=False)
 def _flow_change_into(y, u_a, u_b, net, xw):
-    """:func:`_flow_change_kernel` with the work arrays ``xw`` of :func:`exchange_work`."""
+    """:func:`_flow_change_kernel` with the work arrays ``xw`` of :func:`air_side_work`."""
     P, T, _, _, dy, qa, qb, work, _ = xw
     network_rhs_into(y, u_a, net, dy, qa, P, T, work)
     network_rhs_into(y, u_b, net, dy, qb, P, T, work)

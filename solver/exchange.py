@@ -40,6 +40,7 @@ from .coupling import _flow_change_into, _inputs_into, _linearised_into, air_sid
 from .pneumatics.network_kernel import rk4_advance_into
 from .pneumatics.network_stiff import stiff_advance_into, stiff_work
 from .track_kernel import body_frames, speed_at, step_zone
+from .vehicle.fd_jacobian import _copy1, _copy2
 from .vehicle.kinematics import body_poses, suspension_kinematics
 from .vehicle.modified_newton import newton_core, newton_work
 from .vehicle.quasistatic import NDIAG, NQ, residual_core
@@ -92,8 +93,7 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
         q_pred[i] = q0[i] + h_v * qd0[i] if start.shape[0] == 0 else start[i]
         qdn[i] = alpha * qd0[i]
     ih = 0.5 * (1.0 + alpha) / h_v
-    for i in range(q0.shape[0]):  # (loops: array-to-array copies need reference counting)
-        q_new[i] = q_pred[i]
+    _copy1(q_new, q_pred)
     for i in range(info5.shape[0]):
         info5[i] = 0.0
     stale = state[0] == 1
@@ -103,8 +103,7 @@ def _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, 
     if info5[0] != 1.0 and stale and natural:
         nj = info5[2]
         state[0] = 0
-        for i in range(q0.shape[0]):
-            q_new[i] = q_pred[i]
+        _copy1(q_new, q_pred)
         newton_core(q_new, q0, qdn, ih, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F, k,
                     ctab, r0, creep_law, mu, G, 0.0, 0.0, fd_step, J, LU, piv, state, tol_f,
                     tol_x, max_step, 40, 0.25, True, info5, vw[0], vw[1], vw[2])
@@ -129,8 +128,7 @@ def _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw):
         _, h_last = stiff_advance_into(y, H, u, u_star, net, rtol, atol, h0, aw[8], aw)
         return h_last
     y_n = aw[0][0]
-    for i in range(y.shape[0]):
-        y_n[i] = y[i]
+    _copy1(y_n, y)
     rk4_advance_into(y_n, H, n_sub, u, u_star, net, aw[0][1], aw[9])
     return 0.0
 
@@ -262,10 +260,8 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
             qd_out[i] = (q_out[i] - q0[i]) / h_v
         for j in range(4):
             qd_out[19 + 5 * j] = 0.0
-    for i in range(y_out.shape[0]):
-        y_out[i] = y_star[i]
-    for i in range(u_out.shape[0]):
-        u_out[i] = u_new[i]
+    _copy1(y_out, y_star)
+    _copy1(u_out, u_new)
     info[0] = CONVERGED
     info[1] = its
     info[2] = n
@@ -370,38 +366,11 @@ BLOCK_END = 3  # march_block: n_max steps taken
 
 
 @njit(cache=True, _nrt=False)
-def _copy_vec(dst, src):
-    """dst[:] = src (1-D), element by element: numba's slice assignment checks the shapes
-    with a message it formats at every call."""
-    for i in range(src.shape[0]):
-        dst[i] = src[i]
-
-
-@njit(cache=True, _nrt=False)
 def _copy_row(dst, r, src):
-    """dst[r, :] = src, element by element (see :func:`_copy_vec`)."""
+    """dst[r, :] = src, by index (see :func:`solver.vehicle.fd_jacobian._copy1`; the row is
+    not taken as a view, which the march would reference-count)."""
     for i in range(src.shape[0]):
         dst[r, i] = src[i]
-
-
-@njit(cache=True, _nrt=False)
-def _copy_into(A, B, C, D):
-    """A[:] = B and C[:] = D (2-D of one shape each), element by element."""
-    for i in range(B.shape[0]):
-        for j in range(B.shape[1]):
-            A[i, j] = B[i, j]
-    for i in range(D.shape[0]):
-        for j in range(D.shape[1]):
-            C[i, j] = D[i, j]
-
-
-@njit(cache=True, _nrt=False)
-def _copy_ints(a, b, c, d):
-    """a[:] = b and c[:] = d (1-D integer arrays), element by element."""
-    for i in range(b.shape[0]):
-        a[i] = b[i]
-    for i in range(d.shape[0]):
-        c[i] = d[i]
 
 
 @njit(cache=True)
@@ -470,8 +439,10 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
                      theta_vent, u_star, xw[2], xw[3], xw[8])
         H = t_n - t
         n_sub = max(1, int(math.ceil(H / h_a - 1e-9)))
-        _copy_into(Jb, J, LUb, LU)
-        _copy_ints(pivb, piv, stateb, state)
+        _copy2(Jb, J)
+        _copy2(LUb, LU)
+        _copy1(pivb, piv)
+        _copy1(stateb, state)
         alpha = rate_weight(rates[0], rates[1], h_v, st[2])
         exchange_kernel(y, H, n_sub, stiff, rtol, atol, info[5], u, u_star, q, qd, h_v, alpha,
                         rates[1], O, A, kap, phi, Vb, *veh, J, LU, piv, state, *newton, *air, sg, lg,
@@ -482,8 +453,10 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
             retake, st[4] = judge_step(q_out, q, q_prev, h_v, st[2], q_prev2, st[3], alpha,
                                        rates[1], ctl[0], level, ctl[1])
         if ix[0] != CONVERGED or retake:
-            _copy_into(J, Jb, LU, LUb)
-            _copy_ints(piv, pivb, state, stateb)
+            _copy2(J, Jb)
+            _copy2(LU, LUb)
+            _copy1(piv, pivb)
+            _copy1(state, stateb)
         if ix[0] != CONVERGED:
             info[1] = FALLBACK
             return
@@ -498,13 +471,13 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         info[4] = max(info[4], ix[3])
         info[5] = ix[4]
         info[7] += ix[5]
-        _copy_vec(q_prev2, q_prev)
+        _copy1(q_prev2, q_prev)
         st[3] = st[2]
-        _copy_vec(q_prev, q)
-        _copy_vec(q, q_out)
-        _copy_vec(qd, qd_out)
-        _copy_vec(y, y_out)
-        _copy_vec(u, u_out)
+        _copy1(q_prev, q)
+        _copy1(q, q_out)
+        _copy1(qd, qd_out)
+        _copy1(y, y_out)
+        _copy1(u, u_out)
         st[0] = t + h_v
         st[1] = s_n
         st[2] = h_v

@@ -25,25 +25,37 @@ __all__ = ["copy_ordered", "lu_factor", "lu_factor_sky", "lu_solve", "lu_solve_r
 
 
 @njit(cache=True, _nrt=False)
+def _pivot(LU, k):
+    """Partial pivoting at column k of the factorisation: the row p >= k of the largest
+    |LU[p, k]| swapped into row k (the first of equals); returns p, or -1 if that pivot is
+    zero or not finite."""
+    n = LU.shape[0]
+    p = k
+    big = abs(LU[k, k])
+    for i in range(k + 1, n):
+        if abs(LU[i, k]) > big:
+            big = abs(LU[i, k])
+            p = i
+    if big == 0.0 or not math.isfinite(big):
+        return -1
+    if p != k:
+        for c in range(n):
+            tmp = LU[k, c]
+            LU[k, c] = LU[p, c]
+            LU[p, c] = tmp
+    return p
+
+
+@njit(cache=True, _nrt=False)
 def lu_factor(LU, piv):
     """In-place LU factorisation of the square ``LU`` with partial pivoting (row swaps in
     ``piv``); returns False if a pivot is zero or not finite."""
     n = LU.shape[0]
     for k in range(n):
-        p = k
-        big = abs(LU[k, k])
-        for i in range(k + 1, n):
-            if abs(LU[i, k]) > big:
-                big = abs(LU[i, k])
-                p = i
-        piv[k] = p
-        if big == 0.0 or not math.isfinite(big):
+        p = _pivot(LU, k)
+        if p < 0:
             return False
-        if p != k:
-            for c in range(n):
-                tmp = LU[k, c]
-                LU[k, c] = LU[p, c]
-                LU[p, c] = tmp
+        piv[k] = p
         inv = 1.0 / LU[k, k]
         for i in range(k + 1, n):
             LU[i, k] *= inv
@@ -144,20 +156,11 @@ def lu_factor_sky(LU, piv):
         piv[n + i] = min(f, i) if f >= 0 else i
         piv[2 * n + i] = max(last, i)
     for k in range(n):
-        p = k
-        big = abs(LU[k, k])
-        for i in range(k + 1, n):
-            if abs(LU[i, k]) > big:
-                big = abs(LU[i, k])
-                p = i
-        piv[k] = p
-        if big == 0.0 or not math.isfinite(big):
+        p = _pivot(LU, k)
+        if p < 0:
             return False
+        piv[k] = p
         if p != k:
-            for c in range(n):
-                tmp = LU[k, c]
-                LU[k, c] = LU[p, c]
-                LU[p, c] = tmp
             for b in (n, 2 * n):
                 t = piv[b + k]
                 piv[b + k] = piv[b + p]

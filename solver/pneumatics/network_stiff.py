@@ -304,10 +304,10 @@ def stiff_work(n_y, n_u, net):
     """Work arrays of :func:`stiff_advance_into` for a state of ``n_y`` entries and ``n_u``
     inputs on the network ``net``, with what depends on the network's structure only (the
     colouring of the volumes, each link's volume ports in ascending order): allocated once
-    by a caller that integrates many macro steps. Entry 0 receives the state at the end of a
-    macro step, entry 1 the link flows there [kg/s]; entry 8 takes the counts of a caller
-    that keeps none (:func:`stiff_advance_stats`'s ``stats``), entry 9 is the RK4 fallback's
-    (:func:`~solver.pneumatics.network_kernel.rk4_work`)."""
+    by a caller that integrates many macro steps. ``w[0][0]`` receives the state at the end
+    of a macro step, ``w[0][1]`` the link flows there [kg/s]; ``w[8]`` takes the counts of a
+    caller that keeps none (:func:`stiff_advance_stats`'s ``stats``), ``w[9]`` is the RK4
+    fallback's (:func:`~solver.pneumatics.network_kernel.rk4_work`)."""
     vol_i, bnd_f, link_i, tab_n = net[0], net[4], net[5], net[9]
     nv = vol_i.shape[0]
     nl = link_i.shape[0]
@@ -328,7 +328,7 @@ def stiff_work(n_y, n_u, net):
                 m += 1
     cap = _breakpoint_capacity(link_i, tab_n)
     arrays = (np.empty(n_y), np.empty(nl), np.empty(n_y), np.empty(n_y), np.empty(n_y),
-              np.empty(n_y), np.empty(n_y), np.empty(n_y), np.empty(n_y))
+              np.empty(n_y), np.empty(n_y), np.empty(n_y))
     mats = (np.empty((ns, n_y)), np.zeros((n_y, nv)), np.zeros((nl, nv)), np.empty((nv, nv)))
     link = (np.empty(nl), np.empty(nl), np.empty(nl), np.empty(nn), np.empty(nn))
     small = (np.empty(n_u), np.empty(n_u), np.empty(nv), np.empty(nv, np.int64), np.empty(cap),
@@ -342,7 +342,7 @@ def stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w):
     """:func:`stiff_advance_stats` with the work arrays of :func:`stiff_work` (``w``): the
     state at the end goes to ``w[0][0]``, the link flows there to ``w[0][1]`` [kg/s]; returns
     (accepted steps, h_last [s]). The same operations as the allocating form, to the bit."""
-    (yc, q_end, yn, ys, yp, F, F0, ft, _col), (K, Jm, dqdm, G), (dq, q0, qp, P, T), (
+    (yc, q_end, yn, ys, yp, F, F0, ft), (K, Jm, dqdm, G), (dq, q0, qp, P, T), (
         us, ut, dm, piv, cand, bps, ck), colour, n_col, ports, work, _, rk = w
     vol_i, link_i, link_f, tab_x, tab_n = net[0], net[5], net[6], net[7], net[9]
     nv = vol_i.shape[0]

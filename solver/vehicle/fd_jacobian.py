@@ -67,6 +67,14 @@ def _fd_colouring(el_i, arb, touch, colour):
 
 
 @njit(cache=True, _nrt=False)
+def _copy1(dst, src):
+    """dst[:] = src, without the reference counting (and the shape check with its formatted
+    message) of a slice assignment."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@njit(cache=True, _nrt=False)
 def _copy2(dst, src):
     """dst[:, :] = src, without the reference counting of a slice assignment."""
     for i in range(src.shape[0]):
