@@ -41,7 +41,7 @@ from .pneumatics.network_kernel import rk4_advance_into
 from .pneumatics.network_stiff import stiff_advance_into, stiff_work
 from .track_kernel import body_frames, speed_at, step_zone
 from .vehicle.fd_jacobian import _copy1, _copy2
-from .vehicle.kinematics import body_poses, suspension_kinematics
+from .vehicle.kinematics import body_poses_into, kinematics_work, suspension_kinematics_into
 from .vehicle.modified_newton import newton_core, newton_work
 from .vehicle.quasistatic import NDIAG, NQ, residual_core
 
@@ -279,7 +279,7 @@ def extrapolate_q(q, q_1, h_1, q_2, h_2, h, quadratic, out):
     curvature read from short steps says little about a long one, and the weight of q_2
     grows as h_2 shrinks)."""
     if h_1 <= 0.0:
-        out[:] = q
+        _copy1(out, q)
     elif quadratic and h_2 > 0.0 and h <= QUAD_GROWTH * h_1 and h_1 <= QUAD_GROWTH * h_2:
         for i in range(q.shape[0]):
             d1 = (q[i] - q_1[i]) / h_1
@@ -394,26 +394,38 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     also kept in Jb .. stateb while a step runs). info = [steps done, status, Newton
     iterations, redos, largest coupling defect [kg/s], last step of the adaptive air
     integrator [s], steps retaken by the step control, Jacobians evaluated] (accumulated)."""
+    nb = x_off.shape[0]
+    work = (np.empty((nb, 3)), np.empty((nb, 3, 3)), np.empty(nb), np.empty(nb), np.empty(nb),
+            np.empty(q.shape[0]), np.empty(q.shape[0]), np.empty(rows[2].shape[1]),
+            np.empty(y.shape[0]), np.empty(u.shape[0]), np.empty(u.shape[0]),
+            np.empty(q.shape[0]), np.zeros(6), np.empty(4), np.empty(4), kinematics_work(),
+            np.empty((1, 3, 3)))
+    vw = newton_work(veh[1].shape[0])  # once per block: the Newton's work arrays
+    aw = stiff_work(y.shape[0], u.shape[0], air[0])  # and the air integrator's
+    xw, xk = exchange_work(y.shape[0], u.shape[0], air[1], air[0])  # and the exchange's
+    march_core(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp, V_const,
+               st, q, q_prev, q_prev2, qd, y, u, rates, veh, newton, J, LU, piv, state, Jb,
+               LUb, pivb, stateb, air, air_method, inputs, vent, theta_vent, exchange, ctl,
+               rows, row0, info, work, vw, aw, xw, xk)
+
+
+@njit(cache=True, _nrt=False)
+def march_core(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp, V_const,
+                st, q, q_prev, q_prev2, qd, y, u, rates, veh, newton, J, LU, piv, state, Jb,
+                LUb, pivb,
+                stateb, air, air_method, inputs, vent, theta_vent, exchange, ctl, rows, row0,
+                info, work, vw, aw, xw, xk):
+    """The loop of :func:`march_block` on the work arrays it allocates (``work``: the frames,
+    trial solutions, inputs and kinematics of a step; vw, aw, xw, xk those of
+    :func:`exchange_kernel`), compiled without reference counting (see
+    :mod:`solver.vehicle.quasistatic`): the arrays of every call in the loop are not counted
+    in and out at each step."""
     body = veh[0]
     h_a, stiff, rtol, atol = air_method
     sg, lg, theta_0, dz_file, dz_new = inputs
     nb = x_off.shape[0]
-    O = np.empty((nb, 3))
-    A = np.empty((nb, 3, 3))
-    kap = np.empty(nb)
-    phi = np.empty(nb)
-    s_b = np.empty(nb)
-    q_out, qd_out = np.empty(q.shape[0]), np.empty(q.shape[0])
-    diag = np.empty(rows[2].shape[1])
-    y_out, u_out = np.empty(y.shape[0]), np.empty(u.shape[0])
-    u_star = np.empty(u.shape[0])
-    q_star = np.empty(q.shape[0])
-    ix = np.zeros(6)
-    vw = newton_work(veh[1].shape[0])  # once per block: the Newton's work arrays
-    aw = stiff_work(y.shape[0], u.shape[0], air[0])  # and the air integrator's
-    xw, xk = exchange_work(y.shape[0], u.shape[0], air[1], air[0])  # and the exchange's
-    dA = np.empty(4)
-    th = np.empty(4)
+    (O, A, kap, phi, s_b, q_out, qd_out, diag, y_out, u_out, u_star, q_star, ix, dA, th, kw,
+     Arel) = work
     info[1] = BLOCK_END
     n_done = 0
     while n_done < n_max:
@@ -490,13 +502,13 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
         rows[0][r, 4] = phi[0]
         _copy_row(rows[1], r, q)
         _copy_row(rows[2], r, diag)
-        suspension_kinematics(q, O, A, body, sg, lg, dA, th)
+        suspension_kinematics_into(q, O, A, body, sg, lg, dA, th, kw)
         _copy_row(rows[3], r, dA)
         for j in range(4):
             rows[4][r, j] = th[j] + theta_0[j]
         _copy_row(rows[5], r, y)
         _copy_row(rows[6], r, u)
-        body_poses(q, O, A, body, rows[7][r], rows[8][r])
+        body_poses_into(q, O, A, body, rows[7][r], rows[8][r], Arel)
         info[0] += 1
         n_done += 1
 

@@ -103,10 +103,36 @@ def jacobian_work(ne):
 
 
 @njit(cache=True, _nrt=False)
+def _restore_group(grp, colour, el_i, w0, w1, w2, w3, w4, w5, w6, p0, p1, p2, p3, p4, p5,
+                   p6):
+    """Set back the residual parts (w0 .. w6, as in :func:`residual_work`) that the stepped
+    calls of group ``grp`` recomputed to those at q (p0 .. p6): the kinematics and gravity of
+    its bodies, the forces of the elements on them and the contact of its wheelsets."""
+    for b in range(NB):
+        if colour[b] != grp:
+            continue
+        for a in range(3):
+            w2[b, a] = p2[b, a]
+            for c in range(3):
+                w0[b, a, c] = p0[b, a, c]
+                w1[b, a, c] = p1[b, a, c]
+        for a in range(w3.shape[1]):
+            w3[b, a] = p3[b, a]
+        for a in range(w4.shape[1]):
+            w4[b, a] = p4[b, a]
+        if b >= 3:
+            _copy3(w6[b - 3], p6[b - 3])
+    for e in range(el_i.shape[0]):
+        if colour[el_i[e, 1]] == grp or colour[el_i[e, 2]] == grp:
+            for a in range(w5.shape[1]):
+                w5[e, a] = p5[e, a]
+
+
+@njit(cache=True, _nrt=False)
 def jacobian_core(
     q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V,
     body, el_i, el_f, arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J,
-    one_sided, jw,
+    one_sided, jw, R_q, parts_q, at_q,
 ):
     """Central-difference Jacobian dR/dq (35 x 35) with steps h (35) [m, rad, rad/s];
     ``one_sided``: forward differences (R(q + h e_i) - R(q))/h, half the residual calls.
@@ -122,20 +148,40 @@ def jacobian_core(
     tolerances), takes the one-sided one; the full Newton, the steady states and
     :meth:`QuasiStaticModel.jacobian` the central one. ``jw``: the work arrays of
     :func:`jacobian_work` (compiled without reference counting, see
-    :mod:`solver.vehicle.quasistatic`)."""
+    :mod:`solver.vehicle.quasistatic`). ``at_q``: the caller's last residual call was at q
+    with every body fresh, so its residual ``R_q`` (NQ) and parts ``parts_q`` (the first 7
+    work arrays of :func:`residual_work`) are those at q, to the bit, and are taken instead of
+    computing them again (False: computed here; the two are then any arrays of those
+    types)."""
     (Rp, Rm, diag, touch, colour, fresh, need, qq, b0, b1, b2, b3, b4, b5, b6, w0, w1, w2,
      w3, w4, w5, w6, x0, x1, x2, x3, x4, x5) = jw
     n_col = _fd_colouring(el_i, arb, touch, colour)
-    # the parts of every body at q, once; each stepped residual recomputes only the parts
-    # that depend on the stepped bodies (residual_core), the others are the same bits
-    for b in range(NB):
-        fresh[b] = True
-        need[b] = True
-    residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
-                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rm, diag, fresh, need, b0, b1,
-                  b2, b3, b4, b5, b6, x0, x1, x2, x3, x4, x5)
+    if at_q:
+        p0, p1, p2, p3, p4, p5, p6 = parts_q
+        R0 = R_q
+    else:
+        # the parts of every body at q, once; each stepped residual recomputes only the parts
+        # that depend on the stepped bodies (residual_core), the others are the same bits
+        for b in range(NB):
+            fresh[b] = True
+            need[b] = True
+        residual_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
+                      F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, Rm, diag, fresh, need,
+                      b0, b1, b2, b3, b4, b5, b6, x0, x1, x2, x3, x4, x5)
+        p0, p1, p2, p3, p4, p5, p6 = b0, b1, b2, b3, b4, b5, b6
+        R0 = Rm
     for i in range(NQ):
         qq[i] = q[i]
+    # the stepped calls' parts start as those at q; after each group only the parts its calls
+    # recomputed (its bodies', their elements', its wheelsets' contact) are set back
+    _copy3(w0, p0)
+    _copy3(w1, p1)
+    _copy2(w2, p2)
+    _copy2(w3, p3)
+    _copy2(w4, p4)
+    _copy2(w5, p5)
+    for a in range(4):
+        _copy3(w6[a], p6[a])
     for grp in range(n_col):
         # the group's parts are recomputed in every call below; the others stay those at q
         for b in range(NB):
@@ -145,14 +191,9 @@ def jacobian_core(
             for b in range(NB):
                 if fresh[b] and touch[k, b]:
                     need[k] = True
-        _copy3(w0, b0)
-        _copy3(w1, b1)
-        _copy2(w2, b2)
-        _copy2(w3, b3)
-        _copy2(w4, b4)
-        _copy2(w5, b5)
-        for a in range(4):
-            _copy3(w6[a], b6[a])
+        if grp > 0:
+            _restore_group(grp - 1, colour, el_i, w0, w1, w2, w3, w4, w5, w6, p0, p1, p2, p3,
+                           p4, p5, p6)
         for i in range(5):
             for sgn in range(1 if one_sided else 2):
                 for b in range(NB):
@@ -163,13 +204,19 @@ def jacobian_core(
                 residual_core(qq, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
                               arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, R, diag,
                               fresh, need, w0, w1, w2, w3, w4, w5, w6, x0, x1, x2, x3, x4, x5)
+            Rb = R0 if one_sided else Rm
             for b in range(NB):
                 if colour[b] == grp:
                     c = 5 * b + i
                     qq[c] = q[c]
                     dq = h[c] if one_sided else 2.0 * h[c]
-                    for r in range(NQ):
-                        J[r, c] = (Rp[r] - Rm[r]) / dq if touch[r // 5, b] else 0.0
+                    for kr in range(NB):  # rows by body: 0 where b does not reach them
+                        if touch[kr, b]:
+                            for r in range(5 * kr, 5 * kr + 5):
+                                J[r, c] = (Rp[r] - Rb[r]) / dq
+                        else:
+                            for r in range(5 * kr, 5 * kr + 5):
+                                J[r, c] = 0.0
 
 
 @njit(cache=True)
@@ -180,6 +227,7 @@ def jacobian_kernel(
 ):
     """:func:`jacobian_core` with its own work arrays: dR/dq into J (35 x 35) by central
     differences (``one_sided``: forward) with steps h (35) [m, rad, rad/s]."""
+    jw = jacobian_work(el_i.shape[0])
     jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb, F_AS,
-                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, one_sided,
-                  jacobian_work(el_i.shape[0]))
+                  k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, one_sided, jw, jw[1],
+                  jw[8:15], False)

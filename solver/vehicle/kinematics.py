@@ -43,7 +43,7 @@ from numba import njit
 from .params import VehicleParams
 from .quasistatic import _rot_into as _rot
 
-__all__ = ["body_poses", "kinematics_work", "lever_geometry", "spring_geometry",
+__all__ = ["body_poses", "body_poses_into", "kinematics_work", "lever_geometry", "spring_geometry",
            "suspension_kinematics", "suspension_kinematics_into"]
 
 
@@ -146,7 +146,13 @@ def suspension_kinematics_into(q, O, A, body, sg, lg, d_A, theta, kw):
 def body_poses(q, O, A, body, Rg, Ab):
     """Global pose of the seven bodies at state q: CoG positions Rg (7, 3) [m] and rotation
     matrices Ab (7, 3, 3) (columns = body axes in global coordinates)."""
-    Arel = np.empty((1, 3, 3))
+    body_poses_into(q, O, A, body, Rg, Ab, np.empty((1, 3, 3)))
+
+
+@njit(cache=True, _nrt=False)
+def body_poses_into(q, O, A, body, Rg, Ab, Arel):
+    """:func:`body_poses` with its rotation scratch ``Arel`` (1, 3, 3) passed in (the same
+    bits, without the allocation)."""
     for k in range(7):
         i = 5 * k
         if k < 3:

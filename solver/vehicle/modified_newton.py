@@ -103,7 +103,8 @@ def newton_core(
     fresh = False
     if state[0] == 0:
         jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f, arb,
-                      F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, True, jw)
+                      F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, True, jw, Rv,
+                      (w0, w1, w2, w3, w4, w5, w6), True)
         copy_ordered(LU, J, piv)
         nj += 1
         fresh = True
@@ -180,9 +181,10 @@ def newton_core(
                 Rv[i] = Rn[i]
         reuse = False
         if (not ok) or (slow and not fresh) or lam < 1.0:
+            # after an accepted step the last residual call was at the new q (its parts too)
             jacobian_core(q, q_n, qd_n, inv_h, O, A, kappa, phi_t, V, body, el_i, el_f,
                           arb, F_AS, k_AS, ctab, r0, creep_law, mu, G, slip, c_n, h, J, True,
-                          jw)
+                          jw, Rv, (w0, w1, w2, w3, w4, w5, w6), ok)
             copy_ordered(LU, J, piv)
             nj += 1
             fresh = True

@@ -7,9 +7,9 @@ import pytest
 
 from solver.errors import ConvergenceError, ParameterError
 from solver.vehicle import QuasiStaticModel, QuasiStaticStepper, steady_curving
-from solver.vehicle.fd_jacobian import _fd_colouring, jacobian_kernel
+from solver.vehicle.fd_jacobian import _fd_colouring, jacobian_core, jacobian_kernel, jacobian_work
 from solver.vehicle.frames import circular_frames
-from solver.vehicle.quasistatic import NB, NQ
+from solver.vehicle.quasistatic import NB, NDIAG, NQ, residual_core, residual_work
 from solver.vehicle.steady import _FD_STEP, cant_angle
 
 
@@ -79,6 +79,34 @@ def test_one_sided_grouped_jacobian_is_the_columnwise_forward_difference_to_the_
     Jc = model.jacobian(q, base.frames, **kw)
     scale = np.max(np.abs(Jc), axis=0) + 1e-3
     assert np.max(np.abs(J - Jc) / scale) <= 1e-3
+
+
+def test_jacobian_from_the_callers_residual_parts_equals_the_one_computed_afresh(model):
+    # the marching Newton hands the Jacobian the residual and parts of its last call at q
+    # (instead of their being computed again): the same columns to the bit
+    base = steady_curving(model, 160.0, 0.0, 15.0)
+    rng = np.random.default_rng(5)
+    q = base.q + rng.normal(0.0, 2e-5, NQ)
+    qn, qdn, ih = model._rates(q, q - rng.normal(0.0, 1e-5, NQ), rng.normal(0.0, 1e-3, NQ),
+                               0.05, 0.5)
+    args = model._args(base.frames, None, None)
+    ne = model.arrays.el_i.shape[0]
+    J = np.empty((NQ, NQ))
+    jacobian_kernel(q, qn, qdn, ih, *args, _FD_STEP, J, True)
+    rw = residual_work(ne)
+    R = np.empty(NQ)
+    every = np.ones(NB, dtype=np.bool_)
+    residual_core(q, qn, qdn, ih, *args, R, np.empty(NDIAG), every, every, *rw)
+    Jq = np.full((NQ, NQ), np.nan)
+    jacobian_core(q, qn, qdn, ih, *args, _FD_STEP, Jq, True, jacobian_work(ne), R, rw[:7], True)
+    assert np.array_equal(Jq.view(np.int64), J.view(np.int64))
+    # and they are taken, not recomputed: an offset residual offsets every touched column
+    jacobian_core(q, qn, qdn, ih, *args, _FD_STEP, Jq, True, jacobian_work(ne), R + 1.0,
+                  rw[:7], True)
+    shift = (J - Jq) * _FD_STEP[None, :]  # 1 in the rows a column reaches, else 0
+    assert np.all((np.abs(shift) < 1e-6) | (np.abs(shift - 1.0) < 1e-6))
+    assert np.all(np.abs(shift - 1.0) < 1e-6, axis=0).sum() == 0  # only the touched rows
+    assert np.all(np.any(np.abs(shift - 1.0) < 1e-6, axis=0))
 
 
 def test_natural_damping_steps_across_an_arc_boundary(model):
