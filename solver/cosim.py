@@ -25,7 +25,9 @@ the halves). The air always integrates the same physical time whatever h_v. Rig 
 
 With ``solver.exchange = "controlled"`` (default) step 3 is followed by a check of the coupling
 defect (:func:`coupling_defect`); above ``solver.exchange_tol`` steps 2-3 are redone with the
-inputs of the solved q (Aitken-relaxed), see :func:`exchange_step`.
+inputs of the solved q (Aitken-relaxed), see :func:`exchange_step`; on tracks the first
+solve of step 3 stops at :data:`~solver.exchange.FIRST_LOOSE` times the Newton tolerances and
+is finished to the full ones where no redo follows.
 
 Vehicle rates follow q_dot = (1 + alpha)(q - q_n)/h_v - alpha q_dot_n
 (:func:`solver.exchange.rate_weight`). The default ``solver.rates = "bdf2"`` takes alpha =
@@ -63,6 +65,7 @@ from .coupling import AirVehicleCoupling
 from .errors import ConvergenceError, RailvizError
 from .exchange import (
     FALLBACK,
+    FIRST_LOOSE,
     REDO_MAX,
     CompiledMarch,
     compiled_exchange,
@@ -342,8 +345,8 @@ def coupling_defect(cp: AirVehicleCoupling, y: np.ndarray, u_star: np.ndarray,
 
 
 def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
-                  u_star: np.ndarray, solve, inputs, closed: bool = False, quick: bool = False
-                  ) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
+                  u_star: np.ndarray, solve, inputs, closed: bool = False, quick: bool = False,
+                  loose: bool = False) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
     """Air and vehicle over one macro step t -> t_n [s].
 
     The air is integrated with inputs linear from ``u`` to ``u_star`` (the inputs of q*), then
@@ -357,30 +360,41 @@ def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     deflection and one redo usually settles a step; the explicit exchange (and ``closed``, or
     a controlled step whose solve fails with the joint stiffness) keeps the paper's
     closed-spring stiffness. ``quick``: no closed-spring retry (the compiled exchange's
-    attempt). Returns (q, extra, y at t_n, inputs of q)."""
+    attempt). ``loose``: ``solve`` takes a third argument, a factor on its Newton tolerances,
+    and the first solve of a controlled step (no forced coupling iterations) is made to
+    :data:`~solver.exchange.FIRST_LOOSE` times them: it only decides whether the air is
+    redone, and where it is not, it is finished to the full tolerances and the defect judged
+    again, so every step ends on a full-tolerance solve. Returns (q, extra, y at t_n, inputs
+    of q)."""
     controlled = run.sc.solver.exchange == "controlled"
     if quick:
-        return _exchange(run, y, t, t_n, u, u_star, solve, inputs, closed or not controlled)
+        return _exchange(run, y, t, t_n, u, u_star, solve, inputs, closed or not controlled,
+                         loose)
     if controlled and not closed:
         try:
-            return _exchange(run, y, t, t_n, u, u_star, solve, inputs, False)
+            return _exchange(run, y, t, t_n, u, u_star, solve, inputs, False, loose)
         except ConvergenceError:  # near the limits of equilibrium the closed spring is safer
             pass
-    return _exchange(run, y, t, t_n, u, u_star, solve, inputs, True)
+    return _exchange(run, y, t, t_n, u, u_star, solve, inputs, True, loose)
 
 
 def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
-              u_star: np.ndarray, solve, inputs, closed: bool) -> tuple[np.ndarray, Any,
-                                                                         np.ndarray, np.ndarray]:
+              u_star: np.ndarray, solve, inputs, closed: bool, loose: bool = False
+              ) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
     st, cp = run.sc.solver, run.cp
     controlled = st.exchange == "controlled"
+    # ``loose`` (the track's solve takes a tolerance scale): with the controlled exchange and
+    # no forced coupling iterations the first solve stops at FIRST_LOOSE times the Newton
+    # tolerances; it only decides the redo, and is finished to the full ones where none follows
+    loose = loose and controlled and st.coupling_iterations == 0
 
-    def solve_at(y_s: np.ndarray, u_s: np.ndarray):
-        return solve(*cp.linearised_forces(y_s, u_s, not closed))
+    def solve_at(y_s: np.ndarray, u_s: np.ndarray, scale: float | None = None):
+        F_eff, k_eff = cp.linearised_forces(y_s, u_s, not closed)
+        return solve(F_eff, k_eff) if scale is None else solve(F_eff, k_eff, scale)
 
     h0 = run.h_air
     y_star, _, run.h_air = run.air(y, t, t_n, u, u_star, h0)
-    q_new, extra = solve_at(y_star, u_star)
+    q_new, extra = solve_at(y_star, u_star, FIRST_LOOSE if loose else None)
     u_new = inputs(q_new)
     n = 0
     change = math.inf
@@ -388,23 +402,29 @@ def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     while True:
         forced = n < st.coupling_iterations and change >= 1e-9
         defect = coupling_defect(cp, y_star, u_star, u_new) if controlled else 0.0
-        if not forced and not (controlled and defect > st.exchange_tol and n < REDO_MAX):
+        redo = forced or (controlled and defect > st.exchange_tol and n < REDO_MAX)
+        if not redo and not loose:
             break
-        r = u_new - u_star
-        if controlled:  # Aitken's dynamic relaxation of the fixed point u = G(u)
-            if r_old is None:
-                omega = 1.0
-            else:
-                dr = r - r_old
-                den = float(dr @ dr)
-                omega = float(np.clip(-omega * (r_old @ dr) / den, 0.1, 2.0)) if den > 0 else 1.0
-            r_old = r
-        u_star = u_star + (omega if controlled else 1.0) * r
-        y_star, _, _ = run.air(y, t, t_n, u, u_star, h0)
+        if redo:  # the air again with the inputs of the solved q
+            r = u_new - u_star
+            if controlled:  # Aitken's dynamic relaxation of the fixed point u = G(u)
+                if r_old is None:
+                    omega = 1.0
+                else:
+                    dr = r - r_old
+                    den = float(dr @ dr)
+                    omega = (float(np.clip(-omega * (r_old @ dr) / den, 0.1, 2.0)) if den > 0
+                             else 1.0)
+                r_old = r
+            u_star = u_star + (omega if controlled else 1.0) * r
+            y_star, _, _ = run.air(y, t, t_n, u, u_star, h0)
+        # (no redo after the loose first solve: it is finished to the full tolerances)
+        loose = False
         q_it, extra = solve_at(y_star, u_star)
-        change = float(np.max(np.abs(q_it - q_new)))
+        if redo:
+            change = float(np.max(np.abs(q_it - q_new)))
+            n += 1
         q_new, u_new = q_it, inputs(q_it)
-        n += 1
     run.redos += n
     run.max_defect = max(run.max_defect, defect)
     return q_new, extra, y_star, u_new
@@ -558,7 +578,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
     last: list[np.ndarray] = []
     full = [True]  # False: the quick attempt (modified Newton only, no closed-spring retry)
 
-    def solve(F_eff: np.ndarray, k_eff: np.ndarray):
+    def solve(F_eff: np.ndarray, k_eff: np.ndarray, scale: float = 1.0):
         stepper.q, stepper.qd = saved[0].copy(), saved[1].copy()
         start = None
         if last and alpha == 0.0:
@@ -568,7 +588,8 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         elif last and run.bdf2:  # a BDF2 step's qd_n enters its equations
             start = last[-1]
         q_it, diag, res = stepper.step(fr, h_v, where=where, F_AS=F_eff, k_AS=k_eff,
-                                       full=full[0], alpha=alpha, slope=run.bdf2, start=start)
+                                       full=full[0], alpha=alpha, slope=run.bdf2, start=start,
+                                       tol_scale=scale)
         run.newton_its += res.iterations
         run.jacobians += res.jacobians
         last.append(q_it)
@@ -578,7 +599,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         full[0] = not quick
         last.clear()
         return exchange_step(run, y, t, t_n, u, u_star, solve, lambda x: cp.inputs(x, fr, t_n),
-                             quick=quick)
+                             quick=quick, loose=True)
 
     def halves():
         counts = (run.steps, run.halvings)  # kept only if both halves are taken

@@ -51,7 +51,8 @@ if TYPE_CHECKING:
     from .vehicle.frames import BodyFrames
     from .vehicle.march import QuasiStaticStepper
 
-__all__ = ["BDF2_GROWTH", "BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "LEVELS", "REDO_MAX",
+__all__ = ["BDF2_GROWTH", "BLOCK_END", "CONVERGED", "DONE", "FALLBACK", "FIRST_LOOSE", "LEVELS",
+           "REDO_MAX",
            "CompiledMarch", "compiled_exchange", "exchange_kernel", "exchange_work", "judge_step",
            "lateral_error", "level_step", "march_block", "rate_weight", "step_control"]
 
@@ -59,6 +60,12 @@ REDO_MAX = 6  # redos of one macro step that the controlled exchange may spend
 QUAD_GROWTH = 1.5  # largest growth of h_v from step to step for the quadratic q*
 LEVELS = 12  # halvings of a step size that the step control may ask for (2^-12 of it)
 BDF2_GROWTH = 2.0  # largest h_v/h_prev of a BDF2 step (zero-stable below 1 + sqrt 2)
+#: the first vehicle solve of a controlled macro step stops at this multiple of the Newton
+#: tolerances (force and step): it only decides whether the air is redone and starts the next
+#: solve, and a step always ends on a solve to the full tolerances whose coupling defect is
+#: judged again (solver.cosim._exchange). On the 20 km route 9 steps in 10 are redone, so
+#: their first solve to the full tolerances was work thrown away (~1 in 7 Newton iterations)
+FIRST_LOOSE = 1000.0
 
 CONVERGED = 0  # info[0]: the step is solved
 FALLBACK = 1  # info[0]: a vehicle solve needs the Python path (full Newton, retry, halving)
@@ -139,10 +146,10 @@ def exchange_work(n_y, n_in, n_nodes, net):
     network inputs and n_nodes nodes: those of its air side
     (:func:`solver.coupling.air_side_work`) and its own (forces and stiffnesses of the
     springs, Newton counters, trial solutions, relaxed inputs and their residuals, the
-    diagnostics' residual, predictor and rates)."""
+    diagnostics' residual, predictor and rates, the first solve's step tolerances)."""
     xk = (np.empty(4), np.empty(4), np.zeros(5), np.empty(NQ), np.empty(NQ), np.empty(n_in),
           np.empty(n_in), np.empty(n_in), np.empty(n_in), np.empty(NQ), np.empty(NQ),
-          np.empty(NQ), np.empty(NQ), np.empty(0), np.empty(NQ))
+          np.empty(NQ), np.empty(NQ), np.empty(0), np.empty(NQ), np.empty(NQ))
     return air_side_work(n_y, n_nodes, net), xk
 
 
@@ -165,10 +172,19 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     vehicle Newton (:func:`solver.vehicle.modified_newton.newton_work`) and of the adaptive
     air integrator (:func:`solver.pneumatics.network_stiff.stiff_work`); xw, xk: those of
     the air side and of this kernel (:func:`exchange_work`); status FALLBACK leaves the
-    outputs undefined and J, LU, piv, state changed (the caller restores them)."""
+    outputs undefined and J, LU, piv, state changed (the caller restores them). With the
+    controlled exchange and no forced coupling iterations the first solve is made to
+    FIRST_LOOSE times the tolerances and, where no redo follows, finished to the full ones
+    before the defect is judged again (the Python path's ``loose``)."""
     n_in = u.shape[0]
     (F, k, info5, qd_try, q_it, u_new, u_st, r, r_old, R, nqd, q_pred, qdn, no_start,
-     qd_start) = xk
+     qd_start, tol_x1) = xk
+    # the first solve to FIRST_LOOSE times the tolerances (controlled exchange, no forced
+    # coupling iterations), finished to the full ones where no redo follows
+    loose = controlled and coupling_iterations == 0
+    tol_f1 = tol_f * FIRST_LOOSE if loose else tol_f
+    for i in range(NQ):
+        tol_x1[i] = tol_x[i] * FIRST_LOOSE if loose else tol_x[i]
     for i in range(n_in):
         u_st[i] = u_star[i]  # relaxed below in place; the caller's array stays as it was
         r_old[i] = 0.0
@@ -186,8 +202,8 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     _linearised_into(y_star, u_star, net, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x, a_y,
                      kappa_sp, V_add, F, k, xw)
     if not _vehicle_step(q0, qd0, h_v, alpha, F, k, O, A, kappa, phi_t, V, body, el_i, el_f,
-                         arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f,
-                         tol_x, max_step, natural, q_out, qd_out, info5, no_start, vw, q_pred,
+                         arb, ctab, r0, creep_law, mu, G, fd_step, J, LU, piv, state, tol_f1,
+                         tol_x1, max_step, natural, q_out, qd_out, info5, no_start, vw, q_pred,
                          qdn):
         return
     its += int(info5[1])
@@ -201,35 +217,40 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     while True:
         forced = n < coupling_iterations and change >= 1e-9
         defect = _flow_change_into(y_star, u_star, u_new, net, xw) if controlled else 0.0
-        if not forced and not (controlled and defect > exchange_tol and n < redo_max):
+        redo = forced or (controlled and defect > exchange_tol and n < redo_max)
+        if not redo and not loose:
             break
-        for i in range(n_in):
-            r[i] = u_new[i] - u_star[i]
-        if controlled:  # Aitken's dynamic relaxation (as in solver.cosim._exchange)
-            if n == 0:
-                omega = 1.0
-            else:
-                den = 0.0
-                num = 0.0
-                for i in range(n_in):  # dr = r - r_old: <dr, dr>, <r_old, dr>
-                    dri = r[i] - r_old[i]
-                    den += dri * dri
-                    num += r_old[i] * dri
-                if den > 0:
-                    omega = min(max(-omega * num / den, 0.1), 2.0)
-                else:
-                    omega = 1.0
+        if redo:  # the air again with the inputs of the solved q
+            loose = False
             for i in range(n_in):
-                r_old[i] = r[i]
-        w_r = omega if controlled else 1.0
-        for i in range(n_in):
-            u_star[i] = u_star[i] + w_r * r[i]
-        _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
-        _linearised_into(y_star, u_star, net, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x,
-                         a_y, kappa_sp, V_add, F, k, xw)
-        # a redo starts Newton from the previous iterate: with backward differences the old
-        # rate only sets the predictor q_n + h_v qd_n, not the equations; a BDF2 step's qd_n
-        # enters its equations, so it is given the start itself
+                r[i] = u_new[i] - u_star[i]
+            if controlled:  # Aitken's dynamic relaxation (as in solver.cosim._exchange)
+                if n == 0:
+                    omega = 1.0
+                else:
+                    den = 0.0
+                    num = 0.0
+                    for i in range(n_in):  # dr = r - r_old: <dr, dr>, <r_old, dr>
+                        dri = r[i] - r_old[i]
+                        den += dri * dri
+                        num += r_old[i] * dri
+                    if den > 0:
+                        omega = min(max(-omega * num / den, 0.1), 2.0)
+                    else:
+                        omega = 1.0
+                for i in range(n_in):
+                    r_old[i] = r[i]
+            w_r = omega if controlled else 1.0
+            for i in range(n_in):
+                u_star[i] = u_star[i] + w_r * r[i]
+            _air(y, H, n_sub, u, u_star, net, stiff, rtol, atol, h0, aw)
+            _linearised_into(y_star, u_star, net, iu, node_a, P_at, sp_i, sp_f, v_x, v_y, a_x,
+                             a_y, kappa_sp, V_add, F, k, xw)
+        else:  # no redo after the loose first solve: finish it to the full tolerances
+            loose = False
+        # a redo (or the finish) starts Newton from the previous iterate: with backward
+        # differences the old rate only sets the predictor q_n + h_v qd_n, not the equations;
+        # a BDF2 step's qd_n enters its equations, so it is given the start itself
         for i in range(NQ):
             qd_start[i] = (q_out[i] - q0[i]) / h_v if alpha == 0.0 else qd0[i]
         start = q_out if slope and alpha != 0.0 else no_start
@@ -240,14 +261,16 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
             return
         its += int(info5[1])
         jac += int(info5[2])
-        change = 0.0
+        dq = 0.0
         for i in range(NQ):
-            change = max(change, abs(q_it[i] - q_out[i]))
+            dq = max(dq, abs(q_it[i] - q_out[i]))
             q_out[i] = q_it[i]
             qd_out[i] = qd_try[i]
         _inputs_into(q_out, O, A, body, sg, lg, iu, theta_0, dz_file, dz_new, vent_j,
                      theta_vent, u_new, xw[2], xw[3], xw[8])
-        n += 1
+        if redo:
+            change = dq
+            n += 1
     # the stepper's diagnostics of the last solve (q_dot = qd_out, its forces F, k)
     for i in range(NQ):
         nqd[i] = 1.0 * (-qd_out[i])

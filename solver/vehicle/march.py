@@ -138,7 +138,8 @@ class QuasiStaticStepper:
     def step(self, frames: BodyFrames, h_v: float, *, where: str = "",
              F_AS: np.ndarray | None = None, k_AS: np.ndarray | None = None,
              full: bool = True, alpha: float | None = None, slope: bool = False,
-             start: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
+             start: np.ndarray | None = None, tol_scale: float = 1.0
+             ) -> tuple[np.ndarray, np.ndarray, NewtonResult]:
         """Solve the next state over h_v [s] in ``frames``; returns (q, diag, Newton result).
 
         The compiled modified Newton (:func:`modified_newton.newton_kernel`) runs first; if it
@@ -150,6 +151,7 @@ class QuasiStaticStepper:
         (default: the stepper's); ``slope``: keep the slope (q - q_n)/h_v as the new rate
         (BDF2 steps, :func:`solver.exchange.rate_weight`), not the rate of the equations.
         ``start``: Newton's first iterate (default: the predictor q_n + h_v qd_n).
+        ``tol_scale`` [-]: factor on the Newton tolerances (force and step) of this solve.
         """
         m = self.model
         a = self.alpha if alpha is None else float(alpha)
@@ -166,9 +168,9 @@ class QuasiStaticStepper:
         args = m._args(frames, F_AS, k_AS)
         natural = self.damping == "natural"
         stale = self._state[0] == 1
+        tol_f, tol_x = self.tol_f * tol_scale, _TOL_X * 10.0 * tol_scale
         newton_kernel(q_new, qn, qdn, ih, *args, _FD_STEP, self._J, self._LU, self._piv,
-                      self._state, self.tol_f, _TOL_X * 10.0, _MAX_STEP, 40, 0.25, natural,
-                      info)
+                      self._state, tol_f, tol_x, _MAX_STEP, 40, 0.25, natural, info)
         if info[0] != 1.0 and stale and natural:
             # the reused Jacobian misled the first steps: once more from the predictor with
             # a fresh one before the full Newton
@@ -176,8 +178,7 @@ class QuasiStaticStepper:
             self._state[0] = 0
             q_new[:] = q_pred
             newton_kernel(q_new, qn, qdn, ih, *args, _FD_STEP, self._J, self._LU, self._piv,
-                          self._state, self.tol_f, _TOL_X * 10.0, _MAX_STEP, 40, 0.25, True,
-                          info)
+                          self._state, tol_f, tol_x, _MAX_STEP, 40, 0.25, True, info)
             info[2] += nj
         if info[0] == 1.0:
             res = NewtonResult(q_new, True, int(info[1]), int(info[2]), float(info[3]),
@@ -188,7 +189,7 @@ class QuasiStaticStepper:
         else:
             self._state[0] = 0
             # the compiled twin of ``m.solve(frames, q_pred, J0=None, tol_x=1e-7, ...)``
-            res = m.solve_full(frames, q_pred, tol_f=self.tol_f, tol_x=_TOL_X * 10.0,
+            res = m.solve_full(frames, q_pred, tol_f=tol_f, tol_x=tol_x,
                                max_step=_MAX_STEP, accept_f=ACCEPT_F, q_n=self.q, qd_n=self.qd,
                                h_v=h_v, alpha=a, stall=_STALL, **kw)
             if not res.converged:
