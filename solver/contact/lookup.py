@@ -263,6 +263,15 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
         and z [N/rad]; all three 0 when inactive. dN/dz = -out[12]. 15, 16 cos and sin of
         gamma [-] (every patch: the callers' force directions need them too).
     """
+    contact_core(arrays, y, z, roll, out, True)
+
+
+@njit(cache=True, _nrt=False)
+def contact_core(arrays: ContactArrays, y: float, z: float, roll: float, out: np.ndarray,
+                 derivs: bool) -> None:
+    """:func:`contact_kernel`; ``derivs`` False: the derivatives of N (fields 12-14) are not
+    written (the quasi-static residual does not take them; the other fields are the same
+    bits)."""
     n = arrays.z_rigid.shape[0]
     u = (y - arrays.y0) / arrays.dy
     if u < 0.0:
@@ -291,8 +300,6 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
             cg = math.cos(gam)
             sg = sgn * math.sin(gam)
             dv = (zr + pr * yc) - (z + roll * yc) - g
-            dyc = (P[i + 1, side, p, 3] - P[i, side, p, 3]) / arrays.dy
-            dg = (P[i + 1, side, p, 0] - P[i, side, p, 0]) / arrays.dy
             d = dv * cg + sg * r * (roll - pr)
             # out[side, p, k] by index, not through a view (compiled without reference
             # counting, see solver.vehicle.quasistatic)
@@ -313,8 +320,12 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
                 out[side, p, 2] = N
                 out[side, p, 6] = aa * c
                 out[side, p, 7] = ab * c
+                if not derivs:
+                    continue
                 out[side, p, 12] = 1.5 * KH * sd * cg
                 out[side, p, 14] = 1.5 * KH * sd * (sg * r - cg * yc)
+                dyc = (P[i + 1, side, p, 3] - P[i, side, p, 3]) / arrays.dy
+                dg = (P[i + 1, side, p, 0] - P[i, side, p, 0]) / arrays.dy
                 ddv = dzr + dpr * yc + (pr - roll) * dyc - dg
                 dgam = (P[i + 1, side, p, 1] - P[i, side, p, 1]) / arrays.dy
                 dKH = (P[i + 1, side, p, 4] - P[i, side, p, 4]) / arrays.dy
@@ -329,6 +340,8 @@ def contact_kernel(arrays: ContactArrays, y: float, z: float, roll: float,
                 out[side, p, 2] = 0.0
                 out[side, p, 6] = 0.0
                 out[side, p, 7] = 0.0
+                if not derivs:
+                    continue
                 out[side, p, 12] = 0.0
                 out[side, p, 13] = 0.0
                 out[side, p, 14] = 0.0

@@ -31,6 +31,7 @@ from .lookup import (
     ContactArrays,
     ContactPatches,
     ContactTable,
+    contact_core,
     contact_kernel,
     wheelset_contact,
 )
@@ -47,6 +48,7 @@ __all__ = [
     "ContactTable",
     "build_contact_table",
     "cache_dir",
+    "contact_core",
     "contact_kernel",
     "load_contact_table",
     "wheelset_contact",

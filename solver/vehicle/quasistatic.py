@@ -91,7 +91,7 @@ from numba import njit
 from ..constants import g
 from ..contact import (
     OUT_FIELDS,
-    contact_kernel,
+    contact_core,
     creep_force_kernel,
     creepages_cs,
     kalker_linear,
@@ -239,7 +239,7 @@ def contact_increments(q, qd, k, kappa, V, Vr, ctab, r0, creep_law, mu, G, slip,
     yd, zd, rod, yad = qd[i], qd[i + 1], qd[i + 2], qd[i + 3]
     pr = _rigid_roll(ctab, y)
     cr, sr = math.cos(pr), math.sin(pr)
-    contact_kernel(ctab, y, z, ro, out)
+    contact_core(ctab, y, z, ro, out, False)  # N's derivatives are not needed here
     for s in range(2):
         for p in range(2):
             inc[j, s, p, C_ACT] = out[s, p, F_ACTIVE]

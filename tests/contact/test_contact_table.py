@@ -12,6 +12,7 @@ from solver.contact import (
     OUT_FIELDS,
     Profile,
     build_contact_table,
+    contact_core,
     contact_kernel,
     hertz_constants,
     load_contact_table,
@@ -216,6 +217,25 @@ def test_kernel_interpolates_linearly_between_grid_points(s1002):
         i = OUT_FIELDS.index(q)
         np.testing.assert_allclose(out[:, :, i], 0.5 * (s1002.patch[q][j] + s1002.patch[q][j + 1]),
                                    rtol=1e-12)
+
+
+def test_kernel_without_derivatives_gives_the_same_contact_and_leaves_them_unwritten(s1002):
+    # the residual's call (derivs False) skips only dN/d(delta_v), dN/dy, dN/droll: every
+    # other field is the full kernel's to the bit, in one- and two-point contact and lifted
+    der = [OUT_FIELDS.index(k) for k in ("dN_ddelta_v", "dN_dy", "dN_droll")]
+    rest = [i for i in range(len(OUT_FIELDS)) if i not in der]
+    n_with = 0
+    for y, dz in ((0.0, -1e-4), (6e-3, -1e-4), (-7.5e-3, -2e-4), (0.0, 1e-3)):
+        j = int(np.argmin(np.abs(s1002.y - y)))
+        z = s1002.z_rigid[j] + dz
+        full = np.zeros((2, 2, len(OUT_FIELDS)))
+        part = np.full((2, 2, len(OUT_FIELDS)), 7.0)
+        contact_kernel(s1002.arrays, y, z, 0.0, full)
+        contact_core(s1002.arrays, y, z, 0.0, part, False)
+        assert np.array_equal(part[:, :, rest], full[:, :, rest])
+        assert (part[:, :, der] == 7.0).all()
+        n_with += int(np.count_nonzero(full[:, :, der]) > 0)
+    assert n_with == 3  # the full kernel has derivatives to leave out, but for the lifted case
 
 
 def test_disk_cache_round_trip_and_key(tmp_path, monkeypatch):
