@@ -72,11 +72,12 @@ array (a temporary of an array expression, a view, an array created there, an ar
 reassigned in a loop), and a function that keeps them pays them again for every array it
 passes to a callee. The kernels that create no arrays -- residual_core and its parts here,
 fd_jacobian.jacobian_core, the marching Newton (modified_newton.newton_core), contact_kernel, the
-kinematics' pose and suspension kinematics, the linear algebra (solver.numerics.linalg), and
-the whole compiled exchange of a track step (solver.exchange.exchange_kernel with its air side
-and the adaptive air integrator) -- are therefore compiled with ``_nrt=False``: their callers
-pass work arrays (residual_work, jacobian_work, newton_work, stiff_work, exchange_work: tuples,
-which cost nothing to pass or unpack there), rows are addressed by index (``A[k, i, j]`` with
+kinematics' pose and suspension kinematics, the linear algebra (solver.numerics.linalg), the
+whole compiled exchange of a track step (solver.exchange.exchange_kernel with its air side
+and the adaptive air integrator) and the march loop around it (solver.exchange.march_core)
+-- are therefore compiled with ``_nrt=False``: their callers pass work arrays (residual_work,
+jacobian_work, newton_work, stiff_work, exchange_work: tuples, which cost nothing to pass or
+unpack there), rows are addressed by index (``A[k, i, j]`` with
 ``k`` passed) rather than through views, and copies are written out as loops. A function
 compiled so compiles its callees the same way, so nothing below it may create an array.
 """
