@@ -65,8 +65,8 @@ from .orifice import (
 from .power_table import table_power_c, table_row
 from .proportional_valve import spool_areas
 
-__all__ = ["link_flow", "network_rhs", "network_rhs_into", "node_states", "node_states_into",
-           "rhs_work", "rk4_advance", "rk4_advance_into", "rk4_work"]
+__all__ = ["flows_same_inputs_into", "link_flow", "network_rhs", "network_rhs_into", "node_states",
+           "node_states_into", "rhs_work", "rk4_advance", "rk4_advance_into", "rk4_work"]
 
 #: link kind codes (column 0 of link_i)
 POWER_LAW, ISO6358, NOZZLE, LEVELLING_VALVE, DPV, MASS_SOURCE, COMPRESSOR, PROP_VALVE = range(8)
@@ -109,7 +109,7 @@ D0 = 10  # first column of the derived per-link constants (band slope, nozzle co
 # all volumes before the powers (independent divisions) and pow is called in a loop of its
 # own (a mispredicted fallback stalls less). Rough shares now: volume powers ~30 %, their
 # divisions ~8 %, LV nozzle law ~10 %, orifices/DPVs ~8 %, bookkeeping the rest.
-MODE_ADVANCE, MODE_STATES, MODE_FLOWS = 0, 1, 2
+MODE_ADVANCE, MODE_STATES, MODE_FLOWS, MODE_FLOWS_SAME = 0, 1, 2, 3
 KB = 32  # RK4 steps per block of precomputed input-dependent values
 
 
@@ -199,7 +199,9 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
     """MODE_ADVANCE: ``n_sub`` RK4 steps of H/n_sub [s] on ``yc`` in place (inputs linear from
     ``u_n`` to ``u_np1``), then ``dy``, ``q``, ``P``, ``T`` at (yc, u_np1) (n_sub = 0: only
     those, i.e. the RHS). MODE_STATES: only ``P``, ``T`` from the masses ``yc``, inputs
-    ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``. Work arrays:
+    ``u_np1``. MODE_FLOWS: only the link flows ``q`` from the given ``P``, ``T``.
+    MODE_FLOWS_SAME: the states and link flows of the RHS (n_sub = 0), the input-dependent
+    row of ``VB``, ``LB`` kept from the call before (same inputs). Work arrays:
     ``K`` (5, n_y) the stage derivatives (row 4: at the end), ``rho`` (n_nodes) densities
     (-1: take ``T``), ``xs`` (2, nv) rho/rho_0 and its power, ``VB`` (2 kb + 2, nv) and
     ``LB`` (2 kb + 2, 3 nl) the input-dependent values of a block of kb = min(KB, n_sub) steps
@@ -223,8 +225,9 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
     for k in range(n_sub + 1):
         last = k == n_sub
         if last:
-            _input_block(VB, LB, mb, 0, 0, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y,
-                         link_i, link_f, tab_x, tab_y, tab_n)
+            if mode != MODE_FLOWS_SAME:
+                _input_block(VB, LB, mb, 0, 0, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y,
+                             link_i, link_f, tab_x, tab_y, tab_n)
         elif k % KB == 0:
             k0 = k
             _input_block(VB, LB, 0, k0, min(KB, n_sub - k0), n_sub, u_n, u_np1, vol_i, vol_f,
@@ -279,7 +282,7 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                 return
             # link flows and mass balance into K[kr] (MODE_FLOWS: flows only)
             kr = 4 if last else st
-            if mode != MODE_FLOWS:
+            if mode == MODE_ADVANCE:
                 for i in range(nv):
                     K[kr, i] = 0.0
             for l in range(nl):
@@ -363,7 +366,7 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                             link_f[l, D0 + 2], link_f[l, D0 + 3], link_f[l, D0 + 4],
                             link_f[l, 5])
                 q[l] = ql
-                if mode == MODE_FLOWS:
+                if mode != MODE_ADVANCE:
                     continue
                 if c >= 0:
                     # three-port: the input picks the open path; supply b -> a carries q,
@@ -384,7 +387,7 @@ def _kernel(yc, H, n_sub, u_n, u_np1, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, l
                     K[kr, src] -= mag
                 if dst < nv:
                     K[kr, dst] += mag
-            if mode == MODE_FLOWS:
+            if mode != MODE_ADVANCE:
                 return
             if last:
                 for i in range(n_y):
@@ -458,6 +461,20 @@ def network_rhs_into(y, u, net, dy, q, P, T, work):
      pw_c) = net
     _kernel(y, 0.0, 0, u, u, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y,
             tab_n, R_gas, pw_r, pw_c, K, dy, yt, q, P, T, rho, xs, VB, LB, MODE_ADVANCE)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False)
+def flows_same_inputs_into(y, u, net, q, P, T, work):
+    """The link flows ``q`` [kg/s] of :func:`network_rhs_into` at the masses of ``y`` and the
+    inputs ``u`` of the last call on the same ``work`` (its spring volumes and LV reference
+    flows are taken from that call, not formed again; no state rates): the same bits as the
+    flows of a full call. The adaptive integrator's finite-difference Jacobian steps the masses
+    at fixed inputs."""
+    K, yt, rho, xs, VB, LB = work
+    (vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y, tab_n, R_gas, pw_r,
+     pw_c) = net
+    _kernel(y, 0.0, 0, u, u, vol_i, vol_f, sh_x, sh_y, bnd_f, link_i, link_f, tab_x, tab_y,
+            tab_n, R_gas, pw_r, pw_c, K, yt, yt, q, P, T, rho, xs, VB, LB, MODE_FLOWS_SAME)
 
 
 @njit(cache=True, error_model="numpy")

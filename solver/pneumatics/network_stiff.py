@@ -85,6 +85,7 @@ from numba import njit
 from ..numerics.linalg import lu_factor, lu_solve_row
 from .network_kernel import (
     LEVELLING_VALVE,
+    flows_same_inputs_into,
     network_rhs_into,
     rhs_work,
     rk4_advance_into,
@@ -390,7 +391,7 @@ def stiff_advance_into(y, H, u_n, u_np1, net, rtol, atol, h0, stats, w):
                 for c in range(n_col):
                     for j in range(nv):  # the right-hand side reads the volume masses only
                         yp[j] = yc[j] + dm[j] if colour[j] == c else yc[j]
-                    network_rhs_into(yp, us, net, F, qp, P, T, work)
+                    flows_same_inputs_into(yp, us, net, qp, P, T, work)  # us as for F0
                     for l in range(nl):
                         for p in range(1, 4):
                             j = link_i[l, p]

@@ -11,7 +11,14 @@ import pytest
 from scipy.linalg import expm
 
 from solver.pneumatics.network import BoundarySpec, LinkSpec, VolumeSpec, build_network, load_network
-from solver.pneumatics.network_kernel import network_rhs, node_states, rk4_advance
+from solver.pneumatics.network_kernel import (
+    flows_same_inputs_into,
+    network_rhs,
+    network_rhs_into,
+    node_states,
+    rhs_work,
+    rk4_advance,
+)
 from solver.pneumatics.network_stiff import (
     ATOL,
     RTOL,
@@ -94,6 +101,30 @@ def test_stage_derivatives_use_the_kernel_incidence(ref, emu):
         out = np.empty(len(y))
         _incidence(q, q, u, emu.arrays[5], len(emu.volumes), len(emu.links), out)
         np.testing.assert_allclose(out, dy, rtol=0, atol=1e-17)
+
+
+def test_flows_at_the_same_inputs_are_the_full_right_hand_sides_flows(ref, emu):
+    # the Jacobian's stepped calls keep the spring volumes and LV reference flows of the call
+    # before (the same inputs): their link flows are those of a full right-hand side, to the
+    # bit, at the stepped masses (both LV paths, LVs inside and outside the dead zone)
+    nn, nl, nv = len(emu.node_index), len(emu.links), len(emu.volumes)
+    rng = np.random.default_rng(3)
+    for k in range(0, len(ref["t"]), 5):
+        y, u = ref["Y_adv"][k], ref["U"][k]
+        w = rhs_work(len(y), emu.arrays)
+        P, T = np.empty(nn), np.empty(nn)
+        q_full, q_same = np.empty(nl), np.empty(nl)
+        network_rhs_into(y, u, emu.arrays, np.empty(len(y)), np.empty(nl), P, T, w)
+        ys = y.copy()
+        ys[:nv] *= 1.0 + 1e-3 * rng.standard_normal(nv)
+        flows_same_inputs_into(ys, u, emu.arrays, q_same, P, T, w)
+        network_rhs_into(ys, u, emu.arrays, np.empty(len(y)), q_full, P, T, rhs_work(len(y),
+                                                                                      emu.arrays))
+        assert np.array_equal(q_same, q_full)
+        assert np.any(q_full != 0.0)
+        # the inputs are those of the call before: other inputs passed in are not read
+        flows_same_inputs_into(ys, u + 0.01, emu.arrays, q_same, P, T, w)
+        assert np.array_equal(q_same, q_full)
 
 
 def test_volume_colouring_separates_the_ports_of_every_link(emu):
