@@ -27,7 +27,7 @@ With ``solver.exchange = "controlled"`` (default) step 3 is followed by a check 
 defect (:func:`coupling_defect`); above ``solver.exchange_tol`` steps 2-3 are redone with the
 inputs of the solved q (Aitken-relaxed), see :func:`exchange_step`; on tracks the first
 solve of step 3 stops at :data:`~solver.exchange.FIRST_LOOSE` times the Newton tolerances and
-is finished to the full ones where no redo follows.
+is finished to the full ones where no redo follows (BDF2 or backward rates).
 
 Vehicle rates follow q_dot = (1 + alpha)(q - q_n)/h_v - alpha q_dot_n
 (:func:`solver.exchange.rate_weight`). The default ``solver.rates = "bdf2"`` takes alpha =
@@ -360,8 +360,9 @@ def exchange_step(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
     deflection and one redo usually settles a step; the explicit exchange (and ``closed``, or
     a controlled step whose solve fails with the joint stiffness) keeps the paper's
     closed-spring stiffness. ``quick``: no closed-spring retry (the compiled exchange's
-    attempt). ``loose``: ``solve`` takes a third argument, a factor on its Newton tolerances,
-    and the first solve of a controlled step (no forced coupling iterations) is made to
+    attempt). ``loose`` (the caller's redos start from the last iterate: BDF2 or backward
+    rates): ``solve`` takes a third argument, a factor on its Newton tolerances, and the first
+    solve of a controlled step (no forced coupling iterations) is made to
     :data:`~solver.exchange.FIRST_LOOSE` times them: it only decides whether the air is
     redone, and where it is not, it is finished to the full tolerances and the defect judged
     again, so every step ends on a full-tolerance solve. Returns (q, extra, y at t_n, inputs
@@ -383,9 +384,10 @@ def _exchange(run: _Run, y: np.ndarray, t: float, t_n: float, u: np.ndarray,
               ) -> tuple[np.ndarray, Any, np.ndarray, np.ndarray]:
     st, cp = run.sc.solver, run.cp
     controlled = st.exchange == "controlled"
-    # ``loose`` (the track's solve takes a tolerance scale): with the controlled exchange and
-    # no forced coupling iterations the first solve stops at FIRST_LOOSE times the Newton
-    # tolerances; it only decides the redo, and is finished to the full ones where none follows
+    # ``loose`` (the track's solve takes a tolerance scale, and its redo starts from the last
+    # iterate): with the controlled exchange and no forced coupling iterations the first solve
+    # stops at FIRST_LOOSE times the Newton tolerances; it only decides the redo, and is
+    # finished to the full ones where none follows
     loose = loose and controlled and st.coupling_iterations == 0
 
     def solve_at(y_s: np.ndarray, u_s: np.ndarray, scale: float | None = None):
@@ -599,7 +601,7 @@ def _advance(run: _Run, stepper: QuasiStaticStepper, track: Track, s_c: float, d
         full[0] = not quick
         last.clear()
         return exchange_step(run, y, t, t_n, u, u_star, solve, lambda x: cp.inputs(x, fr, t_n),
-                             quick=quick, loose=True)
+                             quick=quick, loose=run.bdf2 or alpha == 0.0)
 
     def halves():
         counts = (run.steps, run.halvings)  # kept only if both halves are taken

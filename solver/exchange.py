@@ -173,15 +173,17 @@ def exchange_kernel(y, H, n_sub, stiff, rtol, atol, h0, u, u_star, q0, qd0, h_v,
     air integrator (:func:`solver.pneumatics.network_stiff.stiff_work`); xw, xk: those of
     the air side and of this kernel (:func:`exchange_work`); status FALLBACK leaves the
     outputs undefined and J, LU, piv, state changed (the caller restores them). With the
-    controlled exchange and no forced coupling iterations the first solve is made to
+    controlled exchange, no forced coupling iterations and rates that start a redo from the
+    previous iterate (BDF2 slope or backward differences) the first solve is made to
     FIRST_LOOSE times the tolerances and, where no redo follows, finished to the full ones
     before the defect is judged again (the Python path's ``loose``)."""
     n_in = u.shape[0]
     (F, k, info5, qd_try, q_it, u_new, u_st, r, r_old, R, nqd, q_pred, qdn, no_start,
      qd_start, tol_x1) = xk
     # the first solve to FIRST_LOOSE times the tolerances (controlled exchange, no forced
-    # coupling iterations), finished to the full ones where no redo follows
-    loose = controlled and coupling_iterations == 0
+    # coupling iterations), finished to the full ones where no redo follows; not with the
+    # paper's rates, whose finish (like their redo) starts again from the predictor
+    loose = controlled and coupling_iterations == 0 and (slope or alpha == 0.0)
     tol_f1 = tol_f * FIRST_LOOSE if loose else tol_f
     for i in range(NQ):
         tol_x1[i] = tol_x[i] * FIRST_LOOSE if loose else tol_x[i]

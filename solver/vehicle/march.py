@@ -188,7 +188,7 @@ class QuasiStaticStepper:
                                    f"{(' at ' + where) if where else ''}")
         else:
             self._state[0] = 0
-            # the compiled twin of ``m.solve(frames, q_pred, J0=None, tol_x=1e-7, ...)``
+            # the compiled twin of ``m.solve(frames, q_pred, J0=None, tol_x=tol_x, ...)``
             res = m.solve_full(frames, q_pred, tol_f=tol_f, tol_x=tol_x,
                                max_step=_MAX_STEP, accept_f=ACCEPT_F, q_n=self.q, qd_n=self.qd,
                                h_v=h_v, alpha=a, stall=_STALL, **kw)

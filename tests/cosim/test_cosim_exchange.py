@@ -121,3 +121,42 @@ def test_q_star_is_exact_for_a_quadratic_motion_and_linear_where_the_step_grows(
     assert np.allclose(out, q + (q - q_1) * (h / h_1), rtol=0.0, atol=1e-15)
     extrapolate_q(q, q_1, 0.0, q_2, 0.0, h, True, out)  # no past at all
     assert np.array_equal(out, q)
+
+
+@pytest.mark.parametrize("rates", ["bdf2", "backward", "paper"])
+def test_every_step_ends_on_a_full_tolerance_solve_after_the_loose_first_one(monkeypatch, rates):
+    # the Python path (the compiled one is its bit-identical twin): each step's first solve
+    # is made to FIRST_LOOSE times the Newton tolerances (not with the paper's rates, whose
+    # redo restarts from the predictor), and the last solve of every accepted step is made to
+    # the full tolerances
+    import solver.cosim as cosim
+    from solver.exchange import FIRST_LOOSE
+    from solver.vehicle.march import QuasiStaticStepper
+
+    scales: list[float] = []
+    step = QuasiStaticStepper.step
+
+    def recorded(self, *a, tol_scale=1.0, **k):
+        scales.append(tol_scale)
+        return step(self, *a, tol_scale=tol_scale, **k)
+
+    ends: list[float] = []
+    advance = cosim._advance
+
+    def counted(*a, **k):
+        out = advance(*a, **k)
+        ends.append(scales[-1])
+        return out
+
+    monkeypatch.setattr(QuasiStaticStepper, "step", recorded)
+    monkeypatch.setattr(cosim, "_advance", counted)
+    monkeypatch.setattr(cosim, "CompiledMarch", lambda *a, **k: None)
+    monkeypatch.setattr(cosim, "compiled_exchange", lambda *a, **k: None)
+    sol = _run("single_curve_r160.toml", **{"scenario.s_end": 120.0, "solver.rates": rates})
+    assert sol.complete and len(ends) >= sol.meta["steps"]
+    assert set(ends) == {1.0}
+    loose = scales.count(FIRST_LOOSE)
+    if rates == "paper":
+        assert loose == 0 and set(scales) == {1.0}
+    else:
+        assert loose >= sol.meta["steps"] and set(scales) == {1.0, FIRST_LOOSE}
