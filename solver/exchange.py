@@ -419,12 +419,7 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
     also kept in Jb .. stateb while a step runs). info = [steps done, status, Newton
     iterations, redos, largest coupling defect [kg/s], last step of the adaptive air
     integrator [s], steps retaken by the step control, Jacobians evaluated] (accumulated)."""
-    nb = x_off.shape[0]
-    work = (np.empty((nb, 3)), np.empty((nb, 3, 3)), np.empty(nb), np.empty(nb), np.empty(nb),
-            np.empty(q.shape[0]), np.empty(q.shape[0]), np.empty(rows[2].shape[1]),
-            np.empty(y.shape[0]), np.empty(u.shape[0]), np.empty(u.shape[0]),
-            np.empty(q.shape[0]), np.zeros(6), np.empty(4), np.empty(4), kinematics_work(),
-            np.empty((1, 3, 3)))
+    work = march_work(x_off.shape[0], q.shape[0], rows[2].shape[1], y.shape[0], u.shape[0])
     vw = newton_work(veh[1].shape[0])  # once per block: the Newton's work arrays
     aw = stiff_work(y.shape[0], u.shape[0], air[0])  # and the air integrator's
     xw, xk = exchange_work(y.shape[0], u.shape[0], air[1], air[0])  # and the exchange's
@@ -434,14 +429,26 @@ def march_block(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp,
                rows, row0, info, work, vw, aw, xw, xk)
 
 
+@njit(cache=True)
+def march_work(nb, n_q, n_diag, n_y, n_u):
+    """Work arrays of :func:`march_core` for nb bodies, n_q unknowns, n_diag diagnostics, an
+    air state of n_y entries and n_u network inputs: the bodies' frames (O, A, kappa, phi_t,
+    s), the exchange's outputs (q, qd, diag, y, u), q* and its inputs, the exchange's info,
+    the spring deflections and lever angles with their kinematics' work, and the rotation
+    scratch of the body poses."""
+    return (np.empty((nb, 3)), np.empty((nb, 3, 3)), np.empty(nb), np.empty(nb), np.empty(nb),
+            np.empty(n_q), np.empty(n_q), np.empty(n_diag), np.empty(n_y), np.empty(n_u),
+            np.empty(n_u), np.empty(n_q), np.zeros(6), np.empty(4), np.empty(4),
+            kinematics_work(), np.empty((1, 3, 3)))
+
+
 @njit(cache=True, _nrt=False)
 def march_core(n_max, s1, x_off, h_v_max, h_v_transition, tab, G_c, length, sp, V_const,
-                st, q, q_prev, q_prev2, qd, y, u, rates, veh, newton, J, LU, piv, state, Jb,
-                LUb, pivb,
-                stateb, air, air_method, inputs, vent, theta_vent, exchange, ctl, rows, row0,
-                info, work, vw, aw, xw, xk):
-    """The loop of :func:`march_block` on the work arrays it allocates (``work``: the frames,
-    trial solutions, inputs and kinematics of a step; vw, aw, xw, xk those of
+               st, q, q_prev, q_prev2, qd, y, u, rates, veh, newton, J, LU, piv, state, Jb,
+               LUb, pivb, stateb, air, air_method, inputs, vent, theta_vent, exchange, ctl,
+               rows, row0, info, work, vw, aw, xw, xk):
+    """The loop of :func:`march_block` on the work arrays it allocates (``work``: those of
+    :func:`march_work`; vw, aw, xw, xk those of
     :func:`exchange_kernel`), compiled without reference counting (see
     :mod:`solver.vehicle.quasistatic`): the arrays of every call in the loop are not counted
     in and out at each step."""
